@@ -29,7 +29,7 @@ from hypothesis import strategies as st
 from mpc_parafoil import build_model, load_vehicle, trim
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import wind_triangle
-from mpc_parafoil.guidance.lookahead import PathGeometry
+from mpc_parafoil.guidance.lookahead import LookaheadSettings, PathGeometry
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.reference import (
     METHODS,
@@ -246,6 +246,22 @@ def test_past_the_end_both_aim_back_at_it() -> None:
         assert abs(wrap(ref.track[0] - math.atan2(-10.0, -50.0))) < 0.05, method
 
 
+def test_past_the_end_pursuit_can_fly_on_along_the_final_line() -> None:
+    x = state([650.0, 10.0, 95.0], 0.0)
+    ref = heading_reference(NORTH, x, None, V, 0.5, 20, beyond_end="extend")
+    dist = PathGeometry(NORTH).lookahead_distance(NORTH.length(), LookaheadSettings())
+    # the line-of-sight law on the extended final line: 10 m right of it, steer left by
+    # atan(10 / L), and keep going north while the cross-track error decays
+    assert abs(wrap(ref.track[0] + math.atan2(10.0, dist))) < 0.05
+    assert np.all(np.cos(ref.track) > 0.5), "turned back"
+    assert np.all(np.diff(np.abs(ref.positions[:, 1])) < 0.0), "cross-track error must decay"
+    assert np.all(ref.along > NORTH.length())
+    with pytest.raises(GuidanceError, match="extension applies to method='pursuit'"):
+        heading_reference(NORTH, x, None, V, 0.5, 2, method="lagrange", beyond_end="extend")
+    with pytest.raises(GuidanceError, match="beyond_end: expected 'hold' or 'extend'"):
+        heading_reference(NORTH, x, None, V, 0.5, 2, beyond_end="back")  # type: ignore[arg-type]
+
+
 # ---------------------------------------------------------------------- position reference
 def test_position_reference_follows_the_path_at_the_ground_speed() -> None:
     """Across the dogleg's joints the along-track step is V_g of each segment, exactly."""
@@ -407,3 +423,26 @@ def test_on_a_straight_path_the_reference_is_the_crabbed_track(
                             method=method)  # type: ignore[arg-type]
     np.testing.assert_allclose(ref.heading, x[5], atol=1e-8)
     assert np.all(np.abs(wrap(ref.track - track)) < 1e-8)
+
+
+def test_position_reference_extends_past_the_end_on_the_final_track() -> None:
+    x = state([590.0, 0.0, 103.5], 0.0)
+    hold = position_reference(NORTH, x, None, V, SINK, 1.0, 5)
+    ext = position_reference(NORTH, x, None, V, SINK, 1.0, 5, beyond_end="extend")
+    end, prev = NORTH.waypoints[-1], NORTH.waypoints[-2]
+    slope = (end[2] - prev[2]) / np.hypot(*(end[:2] - prev[:2]))
+    # the same path points up to the end, then straight on at the ground speed, down the slope
+    inside = hold.along < NORTH.length() - 1e-9
+    np.testing.assert_allclose(ext.positions[inside], hold.positions[inside])
+    steps = np.diff(ext.positions[1:], axis=0)
+    np.testing.assert_allclose(steps[:, 0], V * 1.0, rtol=1e-9, err_msg="north speed")
+    np.testing.assert_allclose(steps[:, 1], 0.0, atol=1e-9)
+    np.testing.assert_allclose(steps[:, 2], slope * V * 1.0, rtol=1e-9, err_msg="slope")
+    # the step that crosses the end is flown at ground speed too: no gap, no halt
+    total = hold.along[0] + V * 1.0 * np.arange(0, 5)
+    np.testing.assert_allclose(ext.along, total, rtol=1e-9)
+
+
+def test_position_reference_rejects_an_unknown_end_rule() -> None:
+    with pytest.raises(GuidanceError, match="beyond_end: expected 'hold' or 'extend'"):
+        position_reference(NORTH, ON_PATH, None, V, SINK, 1.0, 3, beyond_end="stop")  # type: ignore[arg-type]

@@ -240,6 +240,17 @@ def _advance_along(geo: PathGeometry, s: float, dt: float, wind: Array, airspeed
     return min(s, total)
 
 
+def _time_to_end(geo: PathGeometry, s: float, wind: Array, airspeed: float) -> float:
+    """Time from ``s`` to the path's end at the wind-triangle ground speed of each segment, s."""
+    cum, t = geo.cumulative, 0.0
+    while s < geo.length - 1e-9:
+        _, vg = fly_track(geo.track_at_along(s), wind, airspeed, "position reference")
+        joint = float(cum[np.searchsorted(cum, s + 1e-9, side="right")])
+        t += (joint - s) / vg
+        s = joint
+    return t
+
+
 # ---------------------------------------------------------------------- pursuit
 def smoothed_track(geo: PathGeometry, along: float, half_width: float) -> float:
     """Direction of the chord from ``along - half_width`` to ``along + half_width`` (clipped to
@@ -263,22 +274,32 @@ def smoothed_track(geo: PathGeometry, along: float, half_width: float) -> float:
 
 
 def _los_track(geo: PathGeometry, p: Array, s_lo: float, s_hi: float,
-               settings: LookaheadSettings) -> tuple[float, float, float]:
-    """Line-of-sight track ``chi_path - atan(e / L)`` at ``p``, or the track to the path's
-    end once past it; (track, along, cross)."""
+               settings: LookaheadSettings, extend: bool = False
+               ) -> tuple[float, float, float]:
+    """Line-of-sight track ``chi_path - atan(e / L)`` at ``p``; past the path's end the track
+    to the end point or (``extend``) the same law on the last segment's line extended;
+    (track, along, cross)."""
     here = geo.locate_near(np.array([p[0], p[1], 0.0]), s_lo, s_hi)
-    if here.along >= geo.length - 1e-9:
+    if here.along >= geo.length - 1e-9 and not extend:
         d = here.point[:2] - p
         if float(np.hypot(*d)) > 1e-9:
             return math.atan2(d[1], d[0]), here.along, here.cross
+    elif here.along >= geo.length - 1e-9:
+        chi_end = geo.track_at_along(geo.length)
+        d = p - geo.point_at_along(geo.length)[:2]
+        past = math.cos(chi_end) * d[0] + math.sin(chi_end) * d[1]
+        if past > 1e-9:
+            cross = -math.sin(chi_end) * d[0] + math.cos(chi_end) * d[1]
+            dist = geo.lookahead_distance(geo.length, settings)
+            return chi_end - math.atan2(cross, dist), geo.length + past, cross
     dist = geo.lookahead_distance(here.along, settings)
     chi_path = smoothed_track(geo, here.along, 0.5 * dist)
     return chi_path - math.atan2(here.cross, dist), here.along, here.cross
 
 
 def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n: int,
-             settings: LookaheadSettings, s0: float, max_turn_rate: float | None
-             ) -> tuple[Array, ...]:
+             settings: LookaheadSettings, s0: float, max_turn_rate: float | None,
+             extend: bool = False) -> tuple[Array, ...]:
     """Roll the line-of-sight law forward; with ``max_turn_rate`` the rolled-out heading turns
     towards the law's heading at most that fast (rad/s) and the position follows the heading."""
     window = _along_window(geo, settings)
@@ -287,14 +308,16 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
     s_prev = s0
     h = dt / PURSUIT_SUBSTEPS
     where = "heading reference (pursuit)"
-    chi, s_prev, _c = _los_track(geo, p, s_prev - window, s_prev + window, settings)
+    chi, s_prev, _c = _los_track(geo, p, s_prev - window, s_prev + window, settings,
+                                    extend)
     psi = wrap_near(fly_track(chi, veh.wind, airspeed, where)[0], veh.heading)
     if max_turn_rate is not None and veh.heading is not None:
         psi = veh.heading
     headings, tracks, speeds, pos, alongs, crosses = ([] for _ in range(6))
     for _ in range(n):
         for _ in range(PURSUIT_SUBSTEPS):
-            chi, s_prev, _c = _los_track(geo, p, s_prev - window, s_prev + window, settings)
+            chi, s_prev, _c = _los_track(geo, p, s_prev - window, s_prev + window, settings,
+                                    extend)
             want = wrap_near(fly_track(chi, veh.wind, airspeed, where)[0], psi)
             if max_turn_rate is None:
                 psi = want
@@ -304,7 +327,8 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
                 mid = psi + 0.5 * step
                 p = p + h * (airspeed * np.array([math.cos(mid), math.sin(mid)]) + w)
                 psi += step
-        chi, s_prev, cross = _los_track(geo, p, s_prev - window, s_prev + window, settings)
+        chi, s_prev, cross = _los_track(geo, p, s_prev - window, s_prev + window, settings,
+                                    extend)
         want = wrap_near(fly_track(chi, veh.wind, airspeed, where)[0], psi)
         if max_turn_rate is None:
             psi = want
@@ -422,6 +446,7 @@ def heading_reference(
     settings: LookaheadSettings | None = None,
     lagrange_points: int = 3,
     max_turn_rate: float | None = None,
+    beyond_end: Literal["hold", "extend"] = "hold",
 ) -> HeadingReference:
     """Desired heading ``psi_d[k]``, ``k = 1..N``, that follows the path over the horizon.
 
@@ -451,6 +476,11 @@ def heading_reference(
         heading starts at the current heading and turns towards the line of sight at most this
         fast, and the predicted positions follow it, so the reference is one the vehicle can
         fly. Default: no limit (the heading is the line-of-sight heading at every step).
+    beyond_end : {"hold", "extend"}
+        Past the path's end the line of sight aims back at the end point (``"hold"``) or
+        follows the last segment's line extended (``"extend"``, ``method="pursuit"`` only: a
+        window is flown through, and a horizon that reaches past it asks for the straight
+        final, not a turn back).
 
     Returns
     -------
@@ -479,12 +509,17 @@ def heading_reference(
             raise GuidanceError(f"max_turn_rate: expected a finite value > 0 rad/s, "
                                 f"got {max_turn_rate!r}")
         max_turn_rate = float(max_turn_rate)
+    if beyond_end not in ("hold", "extend"):
+        raise GuidanceError(f"beyond_end: expected 'hold' or 'extend', got {beyond_end!r}")
+    if beyond_end == "extend" and method != "pursuit":
+        raise GuidanceError(f"beyond_end: expected 'hold' with method={method!r} (the "
+                            f"extension applies to method='pursuit'), got 'extend'")
     veh = vehicle_input(estimate, wind)
     geo = PathGeometry(path)
     s0 = geo.locate_by_altitude(veh.position, settings.locate_altitude_window).along
     if method == "pursuit":
         psi, chi, vg, pos, along, cross = _pursuit(geo, veh, airspeed, dt, n, settings, s0,
-                                                   max_turn_rate)
+                                                   max_turn_rate, beyond_end == "extend")
     else:
         psi, chi, vg, pos, along, cross = _lagrange(geo, veh, airspeed, dt, n, settings, s0,
                                                     lagrange_points)
@@ -507,6 +542,7 @@ def position_reference(
     n: int,
     *,
     settings: LookaheadSettings | None = None,
+    beyond_end: Literal["hold", "extend"] = "hold",
 ) -> PositionReference:
     """Path points the vehicle should be at over the horizon.
 
@@ -515,7 +551,9 @@ def position_reference(
     descends with the path (its glide ratio): the desired altitude is the path's altitude at
     ``s[k]``. The vehicle's own descent at ``sink_rate`` gives ``predicted_altitude`` and the
     altitude error the horizon will end with. Past the path's end the reference holds the end
-    point.
+    point (``beyond_end="hold"``) or goes on along the last segment's track and slope at its
+    ground speed (``"extend"``: a vehicle flies through a window, it does not stop in it; a
+    horizon that reaches past the end then asks for the same straight final, not a halt).
 
     Parameters
     ----------
@@ -535,6 +573,8 @@ def position_reference(
         Number of steps.
     settings : LookaheadSettings, optional
         Only its locating window is used.
+    beyond_end : {"hold", "extend"}
+        What the reference does past the path's end.
 
     Returns
     -------
@@ -553,14 +593,30 @@ def position_reference(
         raise GuidanceError(f"sink_rate: expected a finite value > 0 m/s (positive down), "
                             f"got {sink_rate!r}")
     settings = _check_settings(settings)
+    if beyond_end not in ("hold", "extend"):
+        raise GuidanceError(f"beyond_end: expected 'hold' or 'extend', got {beyond_end!r}")
     veh = vehicle_input(estimate, wind)
     geo = PathGeometry(path)
     s = geo.locate_by_altitude(veh.position, settings.locate_altitude_window).along
+    total = geo.length
+    chi_end = geo.track_at_along(total)
+    last = path.waypoints[-1] - path.waypoints[-2]
+    end_dir = np.array([math.cos(chi_end), math.sin(chi_end),
+                        last[2] / max(float(np.hypot(last[0], last[1])), 1e-9)])
+    vg_end = fly_track(chi_end, veh.wind, airspeed, "position reference")[1]
     positions, alongs, tracks, speeds = [], [], [], []
     for _ in range(n):
-        s = _advance_along(geo, s, dt, veh.wind, airspeed, "position reference")
-        point = geo.point_at_along(s)
-        chi = geo.track_at_along(s)
+        if beyond_end == "extend" and s >= total - 1e-9:
+            s += vg_end * dt
+        else:
+            s_new = _advance_along(geo, s, dt, veh.wind, airspeed, "position reference")
+            if beyond_end == "extend" and s_new >= total - 1e-9:
+                # the time left of the step after reaching the end, flown on the final track
+                t_left = dt - _time_to_end(geo, s, veh.wind, airspeed)
+                s_new = total + vg_end * max(t_left, 0.0)
+            s = s_new
+        point = geo.point_at_along(min(s, total)) + end_dir * max(s - total, 0.0)
+        chi = geo.track_at_along(min(s, total))
         positions.append(point)
         alongs.append(s)
         tracks.append(chi)
