@@ -1,9 +1,10 @@
-"""Monte Carlo of the default window drop (python docs/drop_table.py [N]): the numbers of the
-"Guided drop" section of docs/controllers.md.
+"""Monte Carlo of the default window drop (python docs/drop_table.py [N] [CONTROLLER ...]): the
+numbers of the "Guided drop" section of docs/controllers.md.
 
 Default scenario (warg-2006 rigid6, released 60 m above and 120 m before a 1 m x 1 m window,
 3.66 m/s crosswind, perfect navigation, no turbulence) with a 5 m (1-sigma) release dispersion,
-seeds 0..N-1, both controllers.
+seeds 0..N-1, the named controllers (default: lmpc, pp and nmpc; the same seeded drops for
+each).
 """
 
 from __future__ import annotations
@@ -18,13 +19,13 @@ from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 
 
-def main(n: int = 40) -> None:
+def main(n: int = 40, controllers: tuple[str, ...] = ("lmpc", "pp", "nmpc")) -> None:
     model = build_model(load_vehicle("warg-2006"), "rigid6")
     envelope = GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
     print("| controller | drops | through the window | planner refused | lateral RMS / max (m) "
           "| vertical RMS / max (m) | mean / max solve (ms) |")
     print("|---|---|---|---|---|---|---|")
-    for controller in ("lmpc", "pp"):
+    for controller in controllers:
         hits, refused, lat, ver, mean_t, max_t = 0, 0, [], [], [], []
         for seed in range(n):
             scenario = DropScenario(dispersion=5.0, seed=seed)
@@ -47,4 +48,5 @@ def main(n: int = 40) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 40)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 40, tuple(sys.argv[2:]) or
+         ("lmpc", "pp", "nmpc"))

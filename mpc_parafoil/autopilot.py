@@ -87,6 +87,16 @@ class _SpeedTable:
         except GuidanceError:
             return guidance(float(self.speeds.max()))
 
+    def energy_brake(self, path: PathDatabase, cmd: LookaheadCommand, estimate: Estimate,
+                     default: float) -> float:
+        """Brake for the ground glide ratio that ends the remaining path at its end altitude
+        (``default`` within 1 m of the end altitude or 5 m of the end)."""
+        remaining = max(path.length() - cmd.along, 0.0)
+        drop = float(estimate.x[2] - path.bottom)
+        if drop > 1.0 and remaining > 5.0:
+            return self.brake_for_ground_glide(remaining / drop, cmd.track, estimate.wind)
+        return default
+
     def brake_for_ground_glide(self, glide: float, track: float, wind: Array) -> float:
         """Brake whose ground glide ratio along ``track`` in ``wind`` is ``glide``, on the
         branch from best glide to full brake (clipped to it)."""
@@ -176,12 +186,8 @@ class MPCAutopilot:
     def _energy_brake(self, cmd: LookaheadCommand, estimate: Estimate) -> StepResult:
         """Brake for the ground glide ratio that ends the remaining path at its end altitude,
         plus the PI loop on what is left (the altitude error to the path, at a low gain)."""
-        remaining = max(self.path.length() - cmd.along, 0.0)
-        drop = float(estimate.x[2] - self.path.bottom)
-        trim_brake = self.glide.settings.trim_brake
-        if drop > 1.0 and remaining > 5.0:
-            g_req = remaining / drop
-            trim_brake = self.speed.brake_for_ground_glide(g_req, cmd.track, estimate.wind)
+        trim_brake = self.speed.energy_brake(self.path, cmd, estimate,
+                                             self.glide.settings.trim_brake)
         pi = self.glide.step(cmd.altitude_error, self.dt)
         u = float(np.clip(trim_brake + (pi.u[0] - self.glide.settings.trim_brake), 0.0, 1.0))
         return StepResult(u=np.array([u]), status=pi.status, plan=np.array([[u]]),
@@ -313,9 +319,14 @@ class PolePlacementAutopilot:
 class NMPCAutopilot:
     """The nonlinear MPC on the full model, tracking the path's position and heading references.
 
-    Each step takes the position reference (where the vehicle should be along the path at each
-    step of the horizon, advanced at the wind-triangle ground speed) and the heading reference
-    of :func:`~mpc_parafoil.guidance.reference.heading_reference`, and commands both brakes.
+    Each step takes the energy feedforward brake (the symmetric brake whose ground glide ratio
+    ends the remaining path at its end altitude, as in :class:`MPCAutopilot`) as the centre of
+    the ``delta_s`` weight and as the speed the references advance at, the position reference
+    (where the vehicle should be along the path at each step of the horizon, advanced at the
+    wind-triangle ground speed) and the course (or heading) reference of the pursuit law of
+    :func:`~mpc_parafoil.guidance.reference.heading_reference`, both extended past the path's
+    end along its last segment (``beyond_end="extend"``: a window is flown through), and
+    commands both brakes.
 
     Parameters
     ----------
@@ -359,23 +370,36 @@ class NMPCAutopilot:
             Navigation output.
         """
         s = self.nmpc.settings
-        self.horizontal_airspeed = self.speed(float(self._u_prev[0]))
-        sink = float(np.interp(self._u_prev[0], self.speed.brakes, self.speed.sinks))
-
-        def guidance(v: float) -> tuple[Any, Any, LookaheadCommand]:
-            pos = position_reference(self.path, estimate, estimate.wind, v, sink, s.dt,
-                                     s.horizon, settings=self.lookahead)
-            head = heading_reference(self.path, estimate, estimate.wind, v, s.dt, s.horizon,
-                                     settings=self.lookahead, max_turn_rate=self.max_turn_rate)
-            cmd = lookahead_command(self.path, estimate, estimate.wind, self.lookahead, v)
-            return pos, head, cmd
-
+        # the brake the energy balance asks for sets the speed the references advance at (the
+        # brake applied last would lock the loop at its own speed: a reference that advances at
+        # the current speed penalizes any brake change in the along-track error)
         try:
-            pos, head, cmd = self.speed.guide(guidance, self.horizontal_airspeed)
+            cmd = self.speed.guide(lambda v: lookahead_command(
+                self.path, estimate, estimate.wind, self.lookahead, v),
+                self.speed(float(self._u_prev[0])))
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
-        res = self.nmpc.solve(estimate.x, pos.positions, head.heading, estimate.wind,
-                              self._u_prev, ref_tracks=pos.track)
+        ds_ref = float(np.clip(self.speed.energy_brake(self.path, cmd, estimate, s.design_brake),
+                               s.ds_min, s.ds_max))
+        self.horizontal_airspeed = self.speed(ds_ref)
+        sink = float(np.interp(ds_ref, self.speed.brakes, self.speed.sinks))
+
+        def guidance(v: float) -> tuple[Any, Any]:
+            pos = position_reference(self.path, estimate, estimate.wind, v, sink, s.dt,
+                                     s.horizon, settings=self.lookahead, beyond_end="extend")
+            head = heading_reference(self.path, estimate, estimate.wind, v, s.dt, s.horizon,
+                                     settings=self.lookahead, max_turn_rate=self.max_turn_rate,
+                                     beyond_end="extend")
+            return pos, head
+
+        try:
+            pos, head = self.speed.guide(guidance, self.horizontal_airspeed)
+        except GuidanceError as exc:
+            return _hold(self._u_prev, str(exc))
+        angles = head.track if s.heading_error == "course" else head.heading
+        res = self.nmpc.solve(estimate.x, pos.positions, angles, estimate.wind,
+                              self._u_prev, ref_tracks=pos.track, ds_ref=ds_ref)
+        res.info["feedforward_brake"] = ds_ref
         u = np.asarray(res.u, dtype=float).ravel()
         self._u_prev = u
         return AutopilotOutput(

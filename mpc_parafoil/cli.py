@@ -324,15 +324,17 @@ def build_parser() -> argparse.ArgumentParser:
     pln.set_defaults(handler=commands.cmd_plan)
 
     drp = sub.add_parser("drop", help="guided drop through a window (or onto a ground point) "
-                                      "with the MPC and/or pole placement",
+                                      "with the linear MPC, pole placement and/or the NMPC",
                          description="Plan and fly a guided drop: by default the default "
                                      "vehicle released 60 m above and 120 m before a 1 m x 1 m "
-                                     "window in a 3.66 m/s (12 ft/s) crosswind, with both "
-                                     "controllers side by side.")
+                                     "window in a 3.66 m/s (12 ft/s) crosswind, with the "
+                                     "three controllers side by side.")
     drp.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME_OR_PATH",
                      help=f"built-in vehicle name or TOML path (default {DEFAULT_VEHICLE})")
-    drp.add_argument("--controller", choices=("lmpc", "pp", "both"), default="both",
-                     help="linear MPC, pole placement, or both (default both)")
+    drp.add_argument("--controller", choices=("lmpc", "pp", "nmpc", "both", "all"),
+                     default="all",
+                     help="linear MPC, pole placement, nonlinear MPC, both linear laws "
+                          "(lmpc and pp) or all three (default all)")
     drp.add_argument("--target", choices=("window", "ground"), default="window",
                      help="a window in a facade facing south, or the ground point below it "
                           "(default window)")

@@ -402,7 +402,8 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
         seed=args.seed, dispersion=args.dispersion, release_height=args.release_height,
         release_distance=args.release_distance,
     )
-    controllers = ("lmpc", "pp") if args.controller == "both" else (args.controller,)
+    controllers = {"both": ("lmpc", "pp"), "all": ("lmpc", "pp", "nmpc")}.get(
+        args.controller, (args.controller,))
     model = _model(args.vehicle, "rigid6", False)
     results = {c: run_drop(scenario, c, model=model)  # type: ignore[arg-type]
                for c in controllers}

@@ -15,8 +15,14 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.autopilot import MPCAutopilot, PolePlacementAutopilot, ReplanningAutopilot
+from mpc_parafoil.autopilot import (
+    MPCAutopilot,
+    NMPCAutopilot,
+    PolePlacementAutopilot,
+    ReplanningAutopilot,
+)
 from mpc_parafoil.control.lmpc import LinearMPCSettings
+from mpc_parafoil.control.nmpc import NMPCSettings
 from mpc_parafoil.control.pole_placement import PolePlacementSettings
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.flight import FlightLog, flight_metrics, fly
@@ -41,8 +47,8 @@ from mpc_parafoil.wind import wind_from_spec
 __all__ = ["CONTROLLERS", "DropResult", "DropScenario", "run_drop"]
 
 Array = npt.NDArray[np.float64]
-Controller = Literal["lmpc", "pp"]
-CONTROLLERS: tuple[str, ...] = ("lmpc", "pp")
+Controller = Literal["lmpc", "pp", "nmpc"]
+CONTROLLERS: tuple[str, ...] = ("lmpc", "pp", "nmpc")
 
 
 @dataclass(frozen=True)
@@ -87,6 +93,8 @@ class DropScenario:
         ``LinearMPCSettings()``).
     pole_placement : PolePlacementSettings
         Settings of the pole-placement law.
+    nmpc : NMPCSettings
+        Settings of the nonlinear MPC (default: ``NMPCSettings()``, 0.25 s steps over 5 s).
     planner : PlannerSettings
         Settings of the path planner (and of re-planning).
     replan : bool
@@ -112,6 +120,7 @@ class DropScenario:
         default_factory=lambda: LinearMPCSettings(dt=0.25, horizon=20, r_input=0.01,
                                                   r_rate=0.05))
     pole_placement: PolePlacementSettings = field(default_factory=PolePlacementSettings)
+    nmpc: NMPCSettings = field(default_factory=NMPCSettings)
     planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(turn_safety=1.2))
     replan: bool = True
 
@@ -178,8 +187,8 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
     ----------
     scenario : DropScenario
         What to fly.
-    controller : {"lmpc", "pp"}
-        The Slegers-Costello MPC or the seed's pole placement.
+    controller : {"lmpc", "pp", "nmpc"}
+        The Slegers-Costello MPC, the seed's pole placement or the nonlinear MPC.
     model : ParafoilModel, optional
         The plant and design model (default ``rigid6`` of the scenario's vehicle).
     envelope : GlideEnvelope, optional
@@ -218,6 +227,8 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
     x0[0], x0[1] = p0[0], p0[1]
     if controller == "lmpc":
         autopilot: Any = MPCAutopilot(model, planned.path, s.lmpc)
+    elif controller == "nmpc":
+        autopilot = NMPCAutopilot(model, planned.path, s.nmpc)
     else:
         autopilot = PolePlacementAutopilot(model, planned.path, s.pole_placement)
     replanner = Replanner(s.planner, envelope, target) if s.replan else None

@@ -29,6 +29,17 @@ def test_drop_json_of_one_controller(tmp_path, capsys) -> None:
     assert summary["plan"]["waypoints"]
 
 
+def test_drop_of_the_nmpc_through_the_window(tmp_path, capsys) -> None:
+    out = tmp_path / "drop"
+    assert main(["drop", "--controller", "nmpc", "--json", "--out", str(out)]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["controller"] == "nmpc" and row["through_window"] is True
+    # the NMPC commands both brakes: its vertical error is well inside the window
+    assert abs(row["window_lateral_error_m"]) <= 0.1, row
+    assert abs(row["window_vertical_error_m"]) <= 0.1, row
+    assert row["fallback_count"] == 0
+
+
 @pytest.mark.parametrize(("extra", "match"), [
     (["--controller", "hinf"], r"--controller: invalid choice"),
     (["--wind-speed", "-2"], r"--wind-speed: expected wind speed in m/s >= 0"),

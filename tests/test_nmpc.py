@@ -45,12 +45,13 @@ def sqp(rigid6: ParafoilModel) -> NonlinearMPC:
 
 
 def test_first_delta_a_matches_linear_mpc(rigid6: ParafoilModel, glide: TrimPoint) -> None:
-    """Heading-only weights, same dt and N: near trim both give the same first delta_a."""
+    """Heading-only weights (on the heading, as the linear MPC), same dt and N: near trim both
+    give the same first delta_a."""
     ls = LinearMPCSettings(dt=DT, horizon=N, q_heading=1.0, r_input=0.05, r_rate=0.2,
                            terminal_weight=3.0, rate_max=1.0)
     ns = NMPCSettings(dt=DT, horizon=N, q_along=0.0, q_cross=0.0, q_alt=0.0, q_heading=1.0,
                       r_da=0.05, r_rate_da=0.2, terminal_weight=3.0, r_ds=100.0,
-                      rate_da=1.0, solver="sqp")
+                      rate_da=1.0, solver="sqp", heading_error="heading")
     lmpc, nmpc = LinearMPC(rigid6, ls), NonlinearMPC(rigid6, ns)
     for psi0, rate in ((0.02, 0.0), (0.0, 0.005), (-0.01, 0.01)):
         x0, ref, hd = _problem(glide, psi0, rate)
@@ -66,16 +67,45 @@ def test_first_delta_a_matches_linear_mpc(rigid6: ParafoilModel, glide: TrimPoin
 @pytest.mark.parametrize("psi0", [0.1, -0.3], ids=["small_error", "large_error"])
 def test_rti_converges_to_sqp(rigid6: ParafoilModel, glide: TrimPoint, sqp: NonlinearMPC,
                               psi0: float) -> None:
+    """Warm-started on another problem, then one RTI iteration per call with the state held
+    fixed: the iterates contract to the SQP solution."""
     x0, ref, hd = _problem(glide, psi0)
     sqp.reset()
     r_sqp = sqp.solve(x0, ref, hd, (1.0, 0.5, 0.0), (0.5, 0.0))
     assert r_sqp.status is SolveStatus.SOLVED
     rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="rti"))
+    xa, refa, hda = _problem(glide, 0.0, 0.0)
+    first = rti.solve(xa, refa, hda, (0.0, 0.0, 0.0), (0.5, 0.0))
+    assert first.info["cold_start"] and first.status is SolveStatus.SOLVED
+    errors = []
     for _ in range(15):
         r = rti.solve(x0, ref, hd, (1.0, 0.5, 0.0), (0.5, 0.0), shift=False)
-        assert r.fallback is Fallback.NONE
-    assert_allclose(r.u, r_sqp.u, atol=RTI_TO_SQP_TOL, err_msg="RTI after 15 calls vs SQP")
+        assert r.fallback is Fallback.NONE and not r.info["cold_start"]
+        errors.append(float(np.max(np.abs(r.u - r_sqp.u))))
+    assert errors[0] > 10 * RTI_TO_SQP_TOL, "the first RTI iterate should not be converged yet"
+    assert errors[-1] < RTI_TO_SQP_TOL, f"RTI after 15 calls vs SQP: {errors}"
+    assert errors[4] < 0.1 * errors[0], f"no contraction: {errors}"
     assert r.primal_residual < KKT_TOL
+
+
+def test_delta_s_is_weighted_about_ds_ref(rigid6: ParafoilModel, glide: TrimPoint,
+                                          sqp: NonlinearMPC) -> None:
+    """With no altitude weight, the symmetric brake plan follows the reference brake."""
+    ns = NMPCSettings(dt=DT, horizon=N, solver="sqp", q_alt=0.0, q_along=0.0, r_rate_ds=0.0)
+    c = NonlinearMPC(rigid6, ns)
+    x0, ref, hd = _problem(glide, 0.0, 0.0)
+    plans = {}
+    for ds in (0.3, 0.8):
+        c.reset()
+        r = c.solve(x0, ref, hd, (0.0, 0.0, 0.0), (0.5, 0.0), ds_ref=ds)
+        assert r.status is SolveStatus.SOLVED
+        plans[ds] = r.plan[:, 0]
+    # rate limited at 0.25 per step from 0.5, so at the reference from the second step on
+    # (within the small pull of the cross-track and course terms)
+    assert_allclose(plans[0.3][1:], 0.3, atol=0.02)
+    assert_allclose(plans[0.8][1:], 0.8, atol=0.02)
+    with pytest.raises(SolverError, match=r"ds_ref: expected shape \(\)"):
+        c.solve(x0, ref, hd, ds_ref=[0.5, 0.5])  # type: ignore[arg-type]
 
 
 def test_sqp_matches_ipopt_and_kkt(rigid6: ParafoilModel, glide: TrimPoint,
@@ -112,8 +142,10 @@ def test_closed_loop_solved_steps_meet_kkt(rigid6: ParafoilModel, glide: TrimPoi
             if r.status is SolveStatus.SOLVED:
                 assert max(r.primal_residual, r.dual_residual) < KKT_TOL, \
                     f"{c.settings.solver} step {k}: {r.primal_residual}, {r.dual_residual}"
-            else:
-                assert r.status is SolveStatus.SOLVED_INACCURATE and c.settings.solver == "rti"
+            else:  # a usable iterate, reported as not optimal
+                expected = (SolveStatus.SOLVED_INACCURATE if c.settings.solver == "rti"
+                            else SolveStatus.MAX_ITER)
+                assert r.status is expected, (c.settings.solver, k, r.status)
             u = r.u
             x = np.asarray(step(x, u, np.zeros(3), DT), dtype=float).ravel()
 
@@ -188,8 +220,9 @@ def test_auto_substeps() -> None:
     assert NMPCSettings(dt=0.25, substeps=11).n_substeps == 11
 
 
-def test_nmpc_autopilot_flies_a_closed_loop() -> None:
-    """Smoke test of the NMPC in the closed loop (precision is not tuned yet: issue 7)."""
+def test_nmpc_autopilot_lands_on_a_ground_target() -> None:
+    """Released 20 m above a straight path to a ground point, 5 m right of it and 20 deg off
+    its track: the NMPC autopilot joins the path and lands on its end point."""
     from mpc_parafoil import build_model, load_vehicle, trim
     from mpc_parafoil.autopilot import NMPCAutopilot
     from mpc_parafoil.flight import fly
@@ -197,10 +230,13 @@ def test_nmpc_autopilot_flies_a_closed_loop() -> None:
 
     model = build_model(load_vehicle("warg-2006"), "rigid6")
     tp = trim(model, 0.5)
-    path = PathDatabase(np.array([[0.0, 0.0, 20.0], [20.0 * tp.glide_ratio, 0.0, 0.0]]))
+    end = np.array([30.0 * tp.glide_ratio, 0.0, 0.0])
+    path = PathDatabase(np.array([[0.0, 0.0, 30.0], end]))
     x0 = tp.x.copy()
-    x0[2] = 20.0
-    log = fly(model, NMPCAutopilot(model, path), x0, t_max=15.0)
+    x0[1], x0[2], x0[5] = 5.0, 30.0, math.radians(-20.0)
+    log = fly(model, NMPCAutopilot(model, path), x0, t_max=40.0)
     assert log.end == "ground"
-    assert len(log.ctrl_t) > 10 and all(np.isfinite(log.solve_time))
-    assert np.max(np.abs(log.x[:, 1])) < 10.0
+    assert all(np.isfinite(log.solve_time)) and set(log.fallback) == {"none"}
+    miss = np.hypot(*(log.x[-1, :2] - end[:2]))
+    assert miss < 1.0, f"landing {miss:.2f} m from the path's end"
+    assert abs(log.x[-1, 1]) < 0.1, "lateral landing error"

@@ -3,8 +3,10 @@
 Decision variables ``w = [vec X, vec U, S]``: states ``X`` (12 x N+1, column ``k`` the state at
 ``t_k = k dt``), inputs ``U`` (2 x N, zero-order hold) and slacks ``S = [s_phi (N), s_V (N)]``.
 Parameters: the initial state ``x0``, reference positions ``P_ref`` (NEU, m, 3 x N, at steps
-1..N), reference headings ``psi_ref`` (rad, N), a wind (NEU, m/s, constant over the horizon) and
-the input applied last ``u_prev``. The problem is
+1..N), reference headings ``psi_ref`` (rad, N), path tracks ``chi_ref`` (rad, N), a wind (NEU,
+m/s, constant over the horizon), the input applied last ``u_prev`` and the symmetric-brake
+reference ``ds_ref`` (the centre of the ``delta_s`` weight: ``design_brake`` by default, the
+energy feedforward of the guidance in the closed loop). The problem is
 
 .. math::
     \\min_w \\; \\|r(w, p)\\|^2 + \\rho_1 \\textstyle\\sum S
@@ -12,10 +14,14 @@ the input applied last ``u_prev``. The problem is
     c_l \\le c(w, p) \\le c_u
 
 with ``F`` the RK4 interval (``substeps`` sub-steps) of the model's own ``dynamics`` and ``r``
-the weighted residuals: along-track, cross-track (in the frame of the reference heading) and
-altitude error of the position, wrapped heading error ``atan2(sin e, cos e)`` (states at
+the weighted residuals: along-track and cross-track error of the position (in the axes of the
+path's track ``chi_ref``), altitude error to the path at the vehicle's own along-track position
+(the reference altitude moved along the local path slope), and the angle error: by default
+(``heading_error="course"``) the course made good over each interval, the direction of
+``p_k - p_{k-1}``, against the reference course, ``atan2`` of the displacement in the
+reference's axes; with ``"heading"`` the wrapped heading error ``atan2(sin e, cos e)`` (states at
 ``k = 1..N``, ``terminal_weight`` times at ``k = N``), both inputs (``delta_s`` about
-``design_brake``) and both input changes (``u_{-1} = u_prev``), and ``sqrt(rho_2) S``. The rows
+``ds_ref``) and both input changes (``u_{-1} = u_prev``), and ``sqrt(rho_2) S``. The rows
 of ``c`` are the rate limits ``|u_k - u_{k-1}| <= rate dt``, the soft bounds
 ``|phi_k| <= phi_max + s_phi,k`` and ``V_k + s_V,k >= v_min`` (airspeed, ``k = 1..N``), the
 input box and ``S >= 0``. The slacks keep the problem feasible whatever the state.
@@ -30,9 +36,14 @@ linearization is one CasADi Function, compiled to C with :func:`mpc_parafoil.jit
 compiler is available (``settings.compile``).
 
 * ``"rti"``: one iteration per call (real-time iteration) from the previous solution shifted by
-  one step (last column duplicated); status ``SOLVED`` only if the KKT test already holds after
-  the step, else ``SOLVED_INACCURATE`` (a usable, not converged, solution).
-* ``"sqp"``: full steps until ``|d|_inf <= step_tol`` or both residuals ``<= kkt_tol``.
+  one step (the last state extended by one interval at the last input), except from a cold
+  start (the first call, after ``reset`` or a fallback), which iterates like ``"sqp"``; status
+  ``SOLVED`` only if the KKT test already holds after the step, else ``SOLVED_INACCURATE`` (a
+  usable, not converged, solution).
+* ``"sqp"``: steps until ``|d|_inf <= step_tol`` or both residuals ``<= kkt_tol``, each step
+  globalized by a backtracking filter line search (cost against infeasibility); ``MAX_ITER``
+  when the budget runs out first (a usable iterate, not reported optimal). Gauss-Newton
+  converges linearly on problems with large residuals (references the vehicle cannot follow).
 * ``"ipopt"``: ``nlpsol("ipopt")`` with the exact Hessian on the same NLP, as the reference.
 
 Residuals: ``primal_residual`` is ``max |defect|`` of the shooting constraints (initial value
@@ -68,6 +79,8 @@ NX, NU = 12, 2
 MAX_SUBSTEP = 0.025  # s: RK4 stability limit for the 9 ms mode of warg-2006 (2.785 * 9 ms)
 REG = 1e-9  # Levenberg-Marquardt term on the step, see _build
 AUTO_SUBSTEP = 0.02  # s: sub-step used when substeps = 0 (automatic)
+H_MAX = 1.0  # SQP line search: largest infeasibility (L1 of defects and violations) accepted
+GAMMA = 1e-5  # SQP line search: sufficient-decrease margin of the filter test
 Solver = Literal["rti", "sqp", "ipopt"]
 
 _OSQP_OK = {"solved": SolveStatus.SOLVED, "solved inaccurate": SolveStatus.SOLVED_INACCURATE}
@@ -94,7 +107,12 @@ class NMPCSettings:
     q_along, q_cross, q_alt : float
         Weights on the along-track, cross-track and altitude position errors, 1/m^2.
     q_heading : float
-        Weight on the wrapped heading error, 1/rad^2.
+        Weight on the wrapped heading (or course) error, 1/rad^2.
+    heading_error : {"course", "heading"}
+        ``course``: the reference angles are courses over ground, compared with the direction
+        of each interval's displacement (what the vehicle makes good, with no dependence on
+        the crab angle the guidance assumed); ``heading``: they are headings, compared with
+        ``psi``.
     r_ds, r_da : float
         Weights on ``delta_s - design_brake`` and on ``delta_a``.
     r_rate_ds, r_rate_da : float
@@ -139,12 +157,13 @@ class NMPCSettings:
     substeps: int = 0
     q_along: float = 0.01
     q_cross: float = 0.05
-    q_alt: float = 0.0
+    q_alt: float = 0.3
     q_heading: float = 1.0
+    heading_error: Literal["course", "heading"] = "course"
     r_ds: float = 0.1
     r_da: float = 0.05
-    r_rate_ds: float = 0.2
-    r_rate_da: float = 0.2
+    r_rate_ds: float = 1.0
+    r_rate_da: float = 1.0
     terminal_weight: float = 3.0
     ds_min: float = 0.0
     ds_max: float = 1.0
@@ -194,6 +213,9 @@ class NMPCSettings:
         if self.r_da == 0.0 and self.r_rate_da == 0.0:
             raise SolverError("NMPCSettings: expected r_da or r_rate_da > 0 (a positive definite "
                               "Gauss-Newton Hessian in delta_a), got both 0")
+        if self.heading_error not in ("course", "heading"):
+            raise SolverError(f"NMPCSettings.heading_error: expected 'course' or 'heading', "
+                              f"got {self.heading_error!r}")
         if self.solver not in ("rti", "sqp", "ipopt"):
             raise SolverError(f"NMPCSettings.solver: expected 'rti', 'sqp' or 'ipopt', "
                               f"got {self.solver!r}")
@@ -236,7 +258,7 @@ class NonlinearMPC:
         self.settings = s = settings or NMPCSettings()
         N = s.horizon
         self.nw = NX * (N + 1) + NU * N + 2 * N
-        self.np_ = NX + 3 * N + N + N + 3 + NU
+        self.np_ = NX + 3 * N + N + N + 3 + NU + 1
         self._iu = NX * (N + 1)
         self._build()
         self.fallbacks = 0
@@ -273,7 +295,7 @@ class NonlinearMPC:
         """Residuals ``r``, slack cost, constraints ``c`` and their bounds, as SX."""
         s, N = self.settings, self.settings.horizon
         X, U, S = self._split(w)
-        _, Pref, psi_ref, chi_ref, wind, u_prev = self._split_p(p)
+        _, Pref, psi_ref, chi_ref, wind, u_prev, ds_ref = self._split_p(p)
         res, cons, lo, hi = [], [], [], []
         for k in range(1, N + 1):
             tw = s.terminal_weight if k == N else 1.0
@@ -281,7 +303,15 @@ class NonlinearMPC:
             # along / cross the path's track (not the heading: in a crosswind they differ by
             # the crab angle)
             c, sn = ca.cos(chi_ref[k - 1]), ca.sin(chi_ref[k - 1])
-            dpsi = X[5, k] - psi_ref[k - 1]
+            if s.heading_error == "course":
+                # course over ground of the interval ending at step k against the reference
+                # course: atan2 of the displacement in the reference's axes (no wrap needed)
+                dxy = X[0:2, k] - X[0:2, k - 1]
+                cr, sr = ca.cos(psi_ref[k - 1]), ca.sin(psi_ref[k - 1])
+                e_psi = ca.atan2(-sr * dxy[0] + cr * dxy[1], cr * dxy[0] + sr * dxy[1])
+            else:
+                dpsi = X[5, k] - psi_ref[k - 1]
+                e_psi = ca.atan2(ca.sin(dpsi), ca.cos(dpsi))
             e_along = c * e[0] + sn * e[1]
             # altitude error to the path at the vehicle's own along-track position: the
             # reference point's altitude moved along the local path slope dU/ds
@@ -291,14 +321,14 @@ class NonlinearMPC:
             res += [math.sqrt(tw * s.q_along) * e_along,
                     math.sqrt(tw * s.q_cross) * (-sn * e[0] + c * e[1]),
                     math.sqrt(tw * s.q_alt) * (e[2] - slope * e_along),
-                    math.sqrt(tw * s.q_heading) * ca.atan2(ca.sin(dpsi), ca.cos(dpsi))]
+                    math.sqrt(tw * s.q_heading) * e_psi]
         prev = u_prev
         rw = np.sqrt([s.r_ds, s.r_da])
         rr = np.sqrt([s.r_rate_ds, s.r_rate_da])
         rate = np.array([s.rate_ds, s.rate_da]) * s.dt
         for k in range(N):
             du = U[:, k] - prev
-            res += [rw[0] * (U[0, k] - s.design_brake), rw[1] * U[1, k],
+            res += [rw[0] * (U[0, k] - ds_ref), rw[1] * U[1, k],
                     rr[0] * du[0], rr[1] * du[1]]
             cons += [du[0], du[1]]
             lo += [-rate[0], -rate[1]]
@@ -327,11 +357,13 @@ class NonlinearMPC:
         U = ca.reshape(w[iu:iu + NU * N], NU, N)
         return X, U, w[iu + NU * N:]
 
-    def _split_p(self, p: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
+    def _split_p(self, p: Any) -> tuple[Any, Any, Any, Any, Any, Any, Any]:
+        """``p = [x0 (12), P_ref (3N, column-major), psi_ref (N), chi_ref (N), wind (3),
+        u_prev (2), ds_ref (1)]``."""
         N = self.settings.horizon
-        i = [NX, NX + 3 * N, NX + 4 * N, NX + 5 * N, NX + 5 * N + 3]
+        i = [NX, NX + 3 * N, NX + 4 * N, NX + 5 * N, NX + 5 * N + 3, NX + 5 * N + 3 + NU]
         return (p[:i[0]], ca.reshape(p[i[0]:i[1]], 3, N), p[i[1]:i[2]], p[i[2]:i[3]],
-                p[i[3]:i[4]], p[i[4]:])
+                p[i[3]:i[4]], p[i[4]:i[5]], p[i[5]:])
 
     def _build(self) -> None:
         s, N = self.settings, self.settings.horizon
@@ -349,7 +381,7 @@ class NonlinearMPC:
         # defects and their Jacobian (MX, interval Function mapped over the horizon)
         w, p = ca.MX.sym("w", self.nw), ca.MX.sym("p", self.np_)
         X, U, _ = self._split(w)
-        x0, _, _, _, wind, _ = self._split_p(p)
+        x0, _, _, _, wind, _, _ = self._split_p(p)
         xf, A, B = FJ.map(N)(X[:, :N], U, ca.repmat(wind, 1, N))
         g = ca.vertcat(X[:, 0] - x0, ca.vec(xf - X[:, 1:]))
         nS = 2 * N
@@ -370,23 +402,29 @@ class NonlinearMPC:
         defects = ca.Function("nmpc_defects", [w, p],
                               [ca.vertcat(X[:, 0] - x0, ca.vec(F.map(N)(X[:, :N], U,
                                ca.repmat(wind, 1, N)) - X[:, 1:]))], ["w", "p"], ["g"])
+        # the line search's merit terms at trial points (no Jacobians): cost, defects, c
+        merit = ca.Function("nmpc_merit", [w, p],
+                            [fv, defects(w, p), ca.densify(cv)], ["w", "p"], ["f", "g", "c"])
         u0 = ca.MX.sym("u", NU)
         roll = F.mapaccum(N)(x0, ca.repmat(u0, 1, N), ca.repmat(wind, 1, N))
         rollout = ca.Function("nmpc_rollout", [p, u0], [roll], ["p", "u"], ["X"])
         self.compiled = False
-        self._lin_native = self._def_native = None
-        self._lin, self._defects, self._rollout = lin, defects, rollout
+        self._lin_native = self._def_native = self._merit_native = None
+        self._lin, self._defects, self._rollout, self._merit = lin, defects, rollout, merit
         if s.compile:
             try:
                 from mpc_parafoil.jit import native
 
                 self._lin_native = native(lin)
                 self._def_native = native(defects)
+                if s.solver == "sqp":
+                    self._merit_native = native(merit)
                 self.compiled = True
             except Exception:  # CompileError, or no compiler: keep the VM (documented)
-                self._lin_native = self._def_native = None
+                self._lin_native = self._def_native = self._merit_native = None
         self._bufs = [np.zeros(int(lin.nnz_out(i))) for i in range(lin.n_out())]
         self._gbuf = np.zeros(self._ng)
+        self._mbufs = [np.zeros(1), np.zeros(self._ng), np.zeros(self._nc)]
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
         else:
@@ -435,10 +473,24 @@ class NonlinearMPC:
             return self._gbuf
         return np.asarray(self._defects(w, p), dtype=float).ravel()
 
+    def _merit_terms(self, w: Array, p: Array) -> tuple[float, float]:
+        """Cost and infeasibility ``|g|_1 + |c outside [c_l, c_u]|_1`` at ``w``."""
+        if self._merit_native is not None:
+            self._merit_native([w, p], self._mbufs)
+            f, g, c = self._mbufs
+        else:
+            f, g, c = (np.asarray(v, dtype=float).ravel() for v in self._merit(w, p))
+        return float(f[0]), self._infeasibility(g, c)
+
+    def _infeasibility(self, g: Array, c: Array) -> float:
+        viol = np.maximum(self._cl - c, 0.0) + np.maximum(c - self._cu, 0.0)
+        return float(np.sum(np.abs(g)) + np.sum(viol))
+
     def _params(self, x0: npt.ArrayLike, ref_positions: npt.ArrayLike,
                 ref_headings: npt.ArrayLike, wind: npt.ArrayLike, u_prev: npt.ArrayLike,
-                ref_tracks: npt.ArrayLike | None = None) -> Array:
+                ref_tracks: npt.ArrayLike | None = None, ds_ref: float | None = None) -> Array:
         N = self.settings.horizon
+        ds = self.settings.design_brake if ds_ref is None else ds_ref
         parts = []
         for name, val, shape, unit in (
                 ("x0", x0, (NX,), "the model's state"),
@@ -446,7 +498,8 @@ class NonlinearMPC:
                 ("ref_headings", ref_headings, (N,), "headings in rad"),
                 ("ref_tracks", ref_headings if ref_tracks is None else ref_tracks, (N,),
                  "path tracks in rad"),
-                ("wind", wind, (3,), "NEU wind in m/s"), ("u_prev", u_prev, (NU,), "inputs")):
+                ("wind", wind, (3,), "NEU wind in m/s"), ("u_prev", u_prev, (NU,), "inputs"),
+                ("ds_ref", ds, (), "a symmetric brake")):
             a = np.asarray(val, dtype=float)
             if name == "ref_positions" and a.shape == (N, 3):
                 a = a.T
@@ -458,7 +511,7 @@ class NonlinearMPC:
     def _initial_guess(self, p: Array, shift: bool) -> Array:
         N, iu = self.settings.horizon, self._iu
         if self._w is None:
-            u = np.clip(p[-NU:], [self.settings.ds_min, -self.settings.da_max],
+            u = np.clip(p[-NU - 1:-1], [self.settings.ds_min, -self.settings.da_max],
                         [self.settings.ds_max, self.settings.da_max])
             X = np.asarray(self._rollout(p, u), dtype=float)
             w = np.concatenate([p[:NX], X.ravel(order="F"), np.tile(u, N), np.zeros(2 * N)])
@@ -468,7 +521,12 @@ class NonlinearMPC:
             X = w[:iu].reshape(N + 1, NX)
             U = w[iu:iu + NU * N].reshape(N, NU)
             Sl = w[iu + NU * N:].reshape(2, N)
-            X = np.vstack([X[1:], X[-1:]])
+            # the last state is extended by one interval of the model at the last input (not
+            # duplicated: a repeated column is a zero displacement, where the course error
+            # has no derivative)
+            x_end = np.asarray(self._F(X[-1], U[-1], p[NX + 5 * N:NX + 5 * N + 3]),
+                               dtype=float).ravel()
+            X = np.vstack([X[1:], x_end[None, :]])
             U = np.vstack([U[1:], U[-1:]])
             Sl = np.hstack([Sl[:, 1:], Sl[:, -1:]])
             w = np.concatenate([X.ravel(), U.ravel(), Sl.ravel()])
@@ -480,7 +538,8 @@ class NonlinearMPC:
     def solve(self, x0: npt.ArrayLike, ref_positions: npt.ArrayLike,
               ref_headings: npt.ArrayLike, wind: npt.ArrayLike = (0.0, 0.0, 0.0),
               u_prev: npt.ArrayLike = (0.5, 0.0), *, shift: bool = True,
-              ref_tracks: npt.ArrayLike | None = None) -> StepResult:
+              ref_tracks: npt.ArrayLike | None = None, ds_ref: float | None = None
+              ) -> StepResult:
         """One MPC step: build the guess, iterate per ``settings.solver``, return the first input.
 
         Parameters
@@ -490,7 +549,8 @@ class NonlinearMPC:
         ref_positions : (3, N) or (N, 3) array
             Reference positions at steps 1..N, NEU, m.
         ref_headings : (N,) array
-            Reference headings at steps 1..N, rad (any unwrapping: errors are wrapped).
+            Reference angles at steps 1..N, rad (any unwrapping: errors are wrapped): courses
+            over ground with ``heading_error="course"`` (default), else headings.
         wind : (3,) array
             Wind over the horizon, NEU, m/s.
         u_prev : (2,) array
@@ -501,6 +561,9 @@ class NonlinearMPC:
         ref_tracks : (N,) array, optional
             Path track at steps 1..N, rad: the axes of the along- and cross-track errors
             (default: the reference headings, right in still air only).
+        ds_ref : float, optional
+            Centre of the ``delta_s`` weight (default ``settings.design_brake``); the closed
+            loop passes the energy feedforward brake of the guidance.
 
         Returns
         -------
@@ -512,18 +575,21 @@ class NonlinearMPC:
         SolverError
             If an argument has the wrong shape (non-finite values give a fallback instead).
         """
-        p = self._params(x0, ref_positions, ref_headings, wind, u_prev, ref_tracks)
+        p = self._params(x0, ref_positions, ref_headings, wind, u_prev, ref_tracks, ds_ref)
         t0 = time.perf_counter()
         if not np.all(np.isfinite(p)):
             return self._fallback(SolveStatus.FAILED, t0, 0, {"reason": "non-finite input"})
+        cold = self._w is None
         w = self._initial_guess(p, shift)
         if self.settings.solver == "ipopt":
             return self._solve_ipopt(w, p, t0)
-        return self._solve_sqp(w, p, t0)
+        return self._solve_sqp(w, p, t0, cold)
 
-    def _solve_sqp(self, w: Array, p: Array, t0: float) -> StepResult:
+    def _solve_sqp(self, w: Array, p: Array, t0: float, cold: bool = False) -> StepResult:
         s = self.settings
-        n_it = 1 if s.solver == "rti" else s.max_iter
+        # RTI: one iteration per call, except from a cold start (no previous solution), which
+        # iterates to convergence like SQP (the usual RTI initialization)
+        n_it = 1 if s.solver == "rti" and not cold else s.max_iter
         status, qp_iters, info = SolveStatus.MAX_ITER, 0, {}
         it = 0
         prim = dual = cost = float("nan")
@@ -531,6 +597,11 @@ class NonlinearMPC:
         for it in range(1, n_it + 1):
             f, grad, g, c, Px, Ax = self._linearize(w, p)
             cost = float(f[0])
+            if not (math.isfinite(cost) and np.all(np.isfinite(grad)) and np.all(np.isfinite(g))
+                    and np.all(np.isfinite(Px)) and np.all(np.isfinite(Ax))):
+                # never hand non-finite data to OSQP (its factorization would be left broken)
+                return self._fallback(SolveStatus.FAILED, t0, it,
+                                      {"reason": "non-finite linearization"})
             self._qp.update(Px=Px, Ax=Ax, q=grad, l=np.concatenate([-g, self._cl - c]),
                             u=np.concatenate([-g, self._cu - c]))
             res = self._qp.solve(raise_error=False)
@@ -544,7 +615,14 @@ class NonlinearMPC:
             y = np.asarray(res.y, dtype=float)
             A = sp.csc_matrix((Ax, self._A_sp.row(), self._A_sp.colind()), shape=self._A_sp.shape)
             dual = float(np.max(np.abs(grad + A.T @ y)))
-            w = w + d
+            if s.solver == "sqp":
+                if it == 1:
+                    filt: list[tuple[float, float]] = []
+                    h_max = max(H_MAX, 10.0 * self._infeasibility(g, c))
+                alpha = self._line_search(w, d, p, f, g, c, filt, h_max)
+            else:
+                alpha = 1.0
+            w = w + alpha * d
             step = float(np.max(np.abs(d)))
             prim = float(np.max(np.abs(self._defect(w, p))))
             if not math.isfinite(prim):
@@ -558,8 +636,31 @@ class NonlinearMPC:
                 break
         if s.solver == "rti" and status is not SolveStatus.SOLVED:
             status = SolveStatus.SOLVED_INACCURATE
-        info.update({"qp_iterations": qp_iters, "step_inf_norm": step, "solver": s.solver})
+        info.update({"qp_iterations": qp_iters, "step_inf_norm": step, "solver": s.solver,
+                     "cold_start": cold})
         return self._accept(w, status, t0, it, cost, prim, dual, info)
+
+    def _line_search(self, w: Array, d: Array, p: Array, f: Array, g: Array, c: Array,
+                     filt: list[tuple[float, float]], h_max: float) -> float:
+        """Backtracking filter line search (after Waechter and Biegler): a trial step is
+        acceptable when its infeasibility ``h`` (L1 of the defects and violations) stays below
+        ``h_max`` and, against the current iterate and every pair ``(f_j, h_j)`` of the filter
+        ``filt`` (the iterates of this solve), lowers ``h`` or the cost ``f`` by a small margin;
+        else the step is halved, up to 10 times (the shortest is then taken; the iteration
+        budget bounds the rest). The current iterate then joins the filter. Full Newton steps
+        that an L1 merit function rejects while the defects converge quadratically (the Maratos
+        effect) are taken, and the filter stops the cycling a one-point test allows."""
+        f0, h0 = float(f[0]), self._infeasibility(g, c)
+        pairs = [*filt, (f0, h0)]
+        alpha = 1.0
+        for _ in range(10):
+            ft, ht = self._merit_terms(w + alpha * d, p)
+            if math.isfinite(ft) and ht <= h_max and all(
+                    ht <= (1.0 - GAMMA) * hj or ft <= fj - GAMMA * hj for fj, hj in pairs):
+                break
+            alpha *= 0.5
+        filt.append((f0, h0))
+        return alpha
 
     def _solve_ipopt(self, w: Array, p: Array, t0: float) -> StepResult:
         try:
