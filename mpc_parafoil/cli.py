@@ -19,6 +19,9 @@ Subcommands
     and the figures of :func:`~mpc_parafoil.plots.plot_plan`.
 ``vehicles``
     The built-in vehicles.
+``codegen``
+    C99 library of the linear MPC or the NMPC for an onboard computer, optionally built and
+    checked against Python (:mod:`mpc_parafoil.codegen`).
 
 This module only parses arguments and prints; the work is done by
 :func:`~mpc_parafoil.simulate.simulate`, :func:`~mpc_parafoil.trim.trim`,
@@ -41,6 +44,7 @@ from typing import NoReturn
 import numpy as np
 
 from mpc_parafoil import __version__, commands
+from mpc_parafoil.codegen import command as codegen_command
 from mpc_parafoil.commands import (
     EXIT_BROKEN_PIPE,
     EXIT_ERROR,
@@ -368,6 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
     veh.add_argument("--json", action="store_true", help="print a JSON object name -> "
                                                          "description")
     veh.set_defaults(handler=commands.cmd_vehicles)
+
+    codegen_command.add_parser(sub)
     return parser
 
 

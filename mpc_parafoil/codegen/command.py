@@ -1,0 +1,206 @@
+"""The ``mpc-parafoil codegen`` subcommand: generate, build and check a C controller library.
+
+``mpc-parafoil codegen lmpc|nmpc [--vehicle NAME_OR_PATH] [--settings FILE] [--out DIR]
+[--build] [--check] [--json]`` writes the library of the heading MPC (``lmpc``) or the NMPC
+(``nmpc``) into ``--out`` (default ``solvers/generated/<controller>`` under the current folder,
+which ``.gitignore`` keeps out of the repository). ``--build`` runs ``make`` there; ``--check``
+builds, runs the seeded rows through C and Python and prints the comparison as JSON (also
+written to ``check.json`` in the output folder).
+
+``--settings`` is a TOML file of controller settings: the fields of
+:class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
+:class:`~mpc_parafoil.control.nmpc.NMPCSettings`, at the top level or in an ``[lmpc]`` /
+``[nmpc]`` table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+import tomllib
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+from mpc_parafoil.errors import MpcParafoilError
+
+__all__ = ["add_parser", "load_settings", "run"]
+
+PROG = "mpc-parafoil"
+CONTROLLERS = ("lmpc", "nmpc")
+
+
+def _positive_int(what: str, low: int) -> Any:
+    def convert(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer {what}, got {text!r}"
+                                             ) from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected {what} >= {low}, got {value}")
+        return value
+    return convert
+
+
+def add_parser(subparsers: Any) -> None:
+    """Add the ``codegen`` subcommand to ``subparsers`` (the result of ``add_subparsers``).
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The top-level parser's subcommands.
+    """
+    from mpc_parafoil.vehicle import DEFAULT_VEHICLE
+
+    p = subparsers.add_parser(
+        "codegen", help="generate the onboard C library of a controller",
+        description="Generate a C99 library of the heading MPC (lmpc) or the NMPC (nmpc) that "
+                    "needs only libc and libm and allocates no memory after init; optionally "
+                    "build it and check it against the Python controller.")
+    p.add_argument("controller", choices=CONTROLLERS, help="which controller")
+    p.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME_OR_PATH",
+                   help=f"built-in vehicle name or TOML path (default {DEFAULT_VEHICLE})")
+    p.add_argument("--settings", type=Path, default=None, metavar="FILE",
+                   help="TOML file of controller settings (default: the settings' defaults)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default solvers/generated/<controller>)")
+    p.add_argument("--build", action="store_true", help="compile with make (gcc -O2)")
+    p.add_argument("--check", action="store_true",
+                   help="build, run the seeded rows through C and Python, print JSON")
+    p.add_argument("--steps", type=_positive_int("number of steps", 1), default=200,
+                   metavar="N", help="rows of the check (default 200)")
+    p.add_argument("--seed", type=_positive_int("seed", 0), default=0, metavar="N",
+                   help="seed of the check's rows (default 0)")
+    p.add_argument("--no-valgrind", action="store_true",
+                   help="skip valgrind memcheck in the check")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(handler=lambda args, argv: run(args))
+
+
+def load_settings(controller: str, path: Path | None) -> Any:
+    """The settings of ``controller`` from a TOML file (or the defaults without a file).
+
+    Parameters
+    ----------
+    controller : {"lmpc", "nmpc"}
+        Which settings class.
+    path : Path, optional
+        TOML file: the fields at the top level or in a ``[lmpc]`` / ``[nmpc]`` table.
+
+    Raises
+    ------
+    MpcParafoilError
+        If the file cannot be read, holds an unknown field or a bad value.
+    """
+    from mpc_parafoil.codegen.common import CodegenError
+    from mpc_parafoil.control.lmpc import LinearMPCSettings
+    from mpc_parafoil.control.nmpc import NMPCSettings
+
+    cls: Any = LinearMPCSettings if controller == "lmpc" else NMPCSettings
+    if path is None:
+        return cls()
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise CodegenError(f"--settings {path}: expected a readable TOML file, got {exc}"
+                           ) from exc
+    table = data.get(controller, data)
+    if not isinstance(table, dict):
+        raise CodegenError(f"--settings {path}: expected a [{controller}] table, got "
+                           f"{type(table).__name__}")
+    table = {k: v for k, v in table.items() if k not in CONTROLLERS}
+    names = {f.name for f in fields(cls)}
+    unknown = sorted(set(table) - names)
+    if unknown:
+        raise CodegenError(f"--settings {path}: expected fields of {cls.__name__} "
+                           f"({', '.join(sorted(names))}), got {', '.join(unknown)}")
+    try:
+        return cls(**table)
+    except TypeError as exc:
+        raise CodegenError(f"--settings {path}: expected valid {cls.__name__} fields, got "
+                           f"{exc}") from exc
+
+
+def _command_line(args: argparse.Namespace, out: Path) -> str:
+    parts = [PROG, "codegen", args.controller, "--vehicle", str(args.vehicle), "--out", str(out)]
+    if args.settings is not None:
+        parts += ["--settings", str(args.settings)]
+    for flag in ("build", "check", "json", "no_valgrind"):
+        if getattr(args, flag, False):
+            parts.append("--" + flag.replace("_", "-"))
+    if args.check:
+        parts += ["--steps", str(args.steps), "--seed", str(args.seed)]
+    return shlex.join(parts)
+
+
+def _work(args: argparse.Namespace) -> dict[str, Any]:
+    from mpc_parafoil.codegen import common
+    from mpc_parafoil.model import build_model
+    from mpc_parafoil.vehicle import load_vehicle
+
+    settings = load_settings(args.controller, args.settings)
+    out = args.out if args.out is not None else Path("solvers") / "generated" / args.controller
+    if out.exists() and not out.is_dir():
+        raise common.CodegenError(f"--out: expected a folder, got the existing file {str(out)!r}")
+    model = build_model(load_vehicle(args.vehicle), "rigid6")
+    vehicle = str(args.vehicle)
+    result: dict[str, Any] = {"controller": args.controller, "vehicle": vehicle,
+                              "out": str(out), "command": _command_line(args, out)}
+    if args.controller == "lmpc":
+        import mpc_parafoil.codegen.lmpc as gen
+        from mpc_parafoil.control.lmpc import LinearMPC
+
+        ctrl: Any = LinearMPC(model, settings)
+        lib = gen.generate(ctrl, out, vehicle)
+    else:
+        import mpc_parafoil.codegen.nmpc as gen_n
+        from mpc_parafoil.control.nmpc import NonlinearMPC
+
+        ctrl = NonlinearMPC(model, settings)
+        lib = gen_n.generate(ctrl, out, vehicle)
+    result["header"] = str(lib.header)
+    if args.build or args.check:
+        warnings = common.build(lib)
+        result["static_library"] = str(lib.static_library)
+        result["warnings_controller"] = len(warnings["controller"])
+        result["warnings_osqp"] = len(warnings["osqp"])
+    if args.check:
+        valgrind = not args.no_valgrind
+        if args.controller == "lmpc":
+            report = gen.check(lib, ctrl, args.steps, args.seed, valgrind=valgrind)
+        else:
+            report = gen_n.check(lib, ctrl, args.steps, args.seed, valgrind=valgrind)
+        result = {**report, **result, "vehicle": vehicle, "settings": lib.settings}
+        (out / "check.json").write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def run(args: argparse.Namespace) -> int:
+    """Do the ``codegen`` subcommand; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments of :func:`add_parser`'s subcommand.
+
+    Returns
+    -------
+    int
+        0 on success; 2 after printing one line ``mpc-parafoil: error: <message>`` on standard
+        error for any error the package raises on purpose or an unwritable folder.
+    """
+    try:
+        result = _work(args)
+    except (MpcParafoilError, OSError) as exc:
+        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    if args.json or args.check:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"wrote pf_{args.controller} to {result['out']} (header {result['header']})")
+        if "static_library" in result:
+            print(f"built {result['static_library']}")
+    return 0

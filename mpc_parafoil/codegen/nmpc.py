@@ -1,0 +1,449 @@
+"""C library of the nonlinear MPC's real-time iteration: CasADi C for the QP data, OSQP embedded.
+
+The library ``pf_nmpc`` does, every step, what :meth:`NonlinearMPC.solve` does with
+``solver="rti"``: build the initial guess (cold: the rollout of the last input; warm: the
+previous solution shifted by one step), linearize, solve the QP, take the full step (one SQP
+iteration; from a cold start SQP iterations up to ``max_iter`` until converged), and accept it
+or fall back. The C for
+
+* ``pf_nmpc_linearize(w, p) -> (f, grad, g, c, Px, Ax)``: the controller's own
+  ``nmpc_linearize`` (model, exact interval Jacobians, cost, constraints, Gauss-Newton Hessian);
+* ``pf_nmpc_defects(w, p) -> g``: its ``nmpc_defects`` (the primal residual after the step);
+* ``pf_nmpc_cold(p) -> w`` and ``pf_nmpc_shift(w, p) -> w``: the initial guesses, built from
+  its ``nmpc_rollout`` and interval function ``F`` and checked against its ``_initial_guess``
+
+is generated from those very Functions, so a change of the NMPC's cost or model flows into the
+C. The QP is solved by OSQP's embedded code in mode 2 (``parameters="matrices"``: the values of
+``P`` and ``A`` are updated and the KKT matrix refactorized every step, ``rho`` adapts as in
+Python); the choice against CasADi's ``qrqp`` is measured in ``docs/codegen.md``. Embedded OSQP
+does not polish: the Python twin (:func:`python_twin`) is the controller with its OSQP set up
+without polishing, which the C equals to rounding.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import numpy.typing as npt
+import osqp
+import scipy.sparse as sp
+
+from mpc_parafoil.codegen.common import (
+    CodegenError,
+    GeneratedLibrary,
+    casadi_sources,
+    measure_c,
+    write_project,
+)
+from mpc_parafoil.codegen.nmpc_c import SOURCE, c_array, header
+from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
+from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.trim import trim
+
+__all__ = [
+    "check", "closed_loop_rows", "embedded_solver", "generate", "python_steps", "python_twin",
+    "ref_layout", "sample_rows",
+]
+
+Array = npt.NDArray[np.float64]
+NAME = "nmpc"
+PREFIX = "pfnmpc_"
+
+
+def embedded_solver(mpc: NonlinearMPC) -> osqp.OSQP:
+    """A fresh OSQP solver of ``mpc``'s QP pattern with the settings embedded OSQP runs.
+
+    As :class:`NonlinearMPC` sets it up (same pattern and initial values, tolerances, iteration
+    budget, adaptive ``rho``), with ``polishing`` off (embedded OSQP has none) and no time limit.
+
+    Parameters
+    ----------
+    mpc : NonlinearMPC
+        The controller (``solver="rti"``).
+    """
+    s = mpc.settings
+    nP, nA = mpc._P_sp, mpc._A_sp
+    rows, cols = np.array(nP.row()), np.array(nP.colind())
+    diag = rows == np.repeat(np.arange(nP.shape[1]), np.diff(cols))
+    P = sp.csc_matrix((diag.astype(float), rows, cols), shape=nP.shape)
+    A = sp.csc_matrix((np.ones(nA.nnz()), np.array(nA.row()), np.array(nA.colind())),
+                      shape=nA.shape)
+    solver = osqp.OSQP()
+    m = A.shape[0]
+    try:
+        solver.setup(P, np.zeros(mpc.nw), A, -np.ones(m), np.ones(m), verbose=False,
+                     eps_abs=s.qp_eps, eps_rel=s.qp_eps, max_iter=s.qp_max_iter,
+                     polishing=False, warm_starting=True, adaptive_rho=True)
+    except Exception as exc:  # OSQP raises its own exception types
+        raise CodegenError(f"OSQP setup: expected success, got {exc!r}") from exc
+    return solver
+
+
+def _check_settings(settings: NMPCSettings) -> None:
+    if settings.solver != "rti":
+        raise CodegenError(f"NMPCSettings.solver: expected 'rti' for code generation, got "
+                           f"{settings.solver!r}")
+
+
+def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> NonlinearMPC:
+    """The :class:`NonlinearMPC` whose OSQP runs with the embedded settings (no polishing).
+
+    Its steps are those of the generated library to rounding.
+
+    Parameters
+    ----------
+    model : ParafoilModel
+        Design model.
+    settings : NMPCSettings, optional
+        Controller settings (``solver="rti"``).
+    """
+    mpc = NonlinearMPC(model, settings)
+    _check_settings(mpc.settings)
+    mpc._qp = embedded_solver(mpc)
+    return mpc
+
+
+REF_NAMES = ("ref_positions", "ref_headings", "ref_tracks", "wind", "u_prev", "ds_ref")
+"""Blocks of the NMPC's parameter vector after ``x0``, in order (``ds_ref`` when present)."""
+
+
+def ref_layout(mpc: NonlinearMPC) -> dict[str, tuple[int, int]]:
+    """Start and length of each block of the ``ref`` vector (the parameters after ``x0``).
+
+    Read off the controller's own parameter split (``_split_p`` applied to the indices), so the
+    layout follows :class:`NonlinearMPC`.
+
+    Parameters
+    ----------
+    mpc : NonlinearMPC
+        The controller.
+
+    Raises
+    ------
+    CodegenError
+        If the split is not ``x0`` followed by contiguous blocks named in :data:`REF_NAMES`.
+    """
+    parts = mpc._split_p(ca.DM(np.arange(mpc.np_, dtype=float)))
+    if len(parts) - 1 not in (len(REF_NAMES) - 1, len(REF_NAMES)):
+        raise CodegenError(f"NonlinearMPC parameters: expected x0 and {len(REF_NAMES) - 1} or "
+                           f"{len(REF_NAMES)} blocks, got {len(parts)} parts")
+    layout: dict[str, tuple[int, int]] = {}
+    nxt = NX
+    for name, part in zip(REF_NAMES, parts[1:], strict=False):
+        idx = np.asarray(ca.vec(ca.DM(part)), dtype=float).ravel().astype(int)
+        if idx.size == 0 or np.any(idx != np.arange(nxt, nxt + idx.size)):
+            raise CodegenError(f"NonlinearMPC parameters: expected block {name} contiguous "
+                               f"from {nxt}, got indices {idx[:4]}...")
+        layout[name] = (nxt - NX, int(idx.size))
+        nxt += idx.size
+    if nxt != mpc.np_:
+        raise CodegenError(f"NonlinearMPC parameters: expected {mpc.np_} entries, got {nxt}")
+    return layout
+
+
+def _guess_functions(mpc: NonlinearMPC) -> list[ca.Function]:
+    """``pf_nmpc_cold(p) -> w`` and ``pf_nmpc_shift(w, p) -> w``, matched against the
+    controller's own ``_initial_guess`` (its shifted last state: duplicated or extended by one
+    interval of ``F``)."""
+    s, N, iu = mpc.settings, mpc.settings.horizon, mpc._iu
+    lay = ref_layout(mpc)
+    w, p = ca.MX.sym("w", mpc.nw), ca.MX.sym("p", mpc.np_)
+    i_u = NX + lay["u_prev"][0]
+    i_w = NX + lay["wind"][0]
+    u0 = ca.fmin(ca.fmax(p[i_u:i_u + NU], ca.DM([s.ds_min, -s.da_max])),
+                 ca.DM([s.ds_max, s.da_max]))
+    X = mpc._rollout(p, u0)
+    cold = ca.Function(f"pf_{NAME}_cold", [p],
+                       [ca.vertcat(p[:NX], ca.vec(X), ca.repmat(u0, N, 1), ca.DM.zeros(2 * N))],
+                       ["p"], ["w"])
+    Xw = ca.reshape(w[:iu], NX, N + 1)
+    Uw = ca.reshape(w[iu:iu + NU * N], NU, N)
+    Sw = ca.reshape(w[iu + NU * N:], N, 2)
+    S_s = ca.vertcat(Sw[1:, :], Sw[N - 1, :])
+    U_s = ca.horzcat(Uw[:, 1:], Uw[:, N - 1])
+    ends = {"extend": mpc._F(Xw[:, N], Uw[:, N - 1], p[i_w:i_w + 3]), "duplicate": Xw[:, N]}
+    rng = np.random.default_rng(1)
+    tp = trim(mpc.model, s.design_brake, 0.0)
+    pv = np.zeros(mpc.np_)
+    pv[:NX] = tp.x
+    pv[i_u:i_u + NU] = [s.design_brake, 0.0]
+    saved = (mpc._w, mpc._y)
+    try:
+        mpc._w = None
+        w_cold = np.asarray(mpc._initial_guess(pv, True), dtype=float)
+        if np.max(np.abs(w_cold - np.asarray(cold(pv)).ravel())) > 1e-9:
+            raise CodegenError("NonlinearMPC._initial_guess: expected the rollout of the clipped "
+                               "last input as the cold guess, got another guess")
+        w_old = w_cold + rng.normal(0.0, 1e-3, w_cold.size)
+        mpc._w = w_old.copy()
+        w_py = np.asarray(mpc._initial_guess(pv, True), dtype=float)
+    finally:
+        mpc._w, mpc._y = saved
+    for end in ends.values():
+        shift = ca.Function(f"pf_{NAME}_shift", [w, p],
+                            [ca.vertcat(ca.vec(ca.horzcat(Xw[:, 1:], end)), ca.vec(U_s),
+                                        ca.vec(S_s))], ["w", "p"], ["w_shifted"])
+        if np.max(np.abs(w_py - np.asarray(shift(w_old, pv)).ravel())) <= 1e-9:
+            return [cold, shift]
+    raise CodegenError("NonlinearMPC._initial_guess: expected the previous solution shifted by "
+                       "one step (last state duplicated or extended by F), got another guess")
+
+
+def _functions(mpc: NonlinearMPC) -> list[ca.Function]:
+    w, p = ca.MX.sym("w", mpc.nw), ca.MX.sym("p", mpc.np_)
+    lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(mpc._lin(w, p)), ["w", "p"],
+                      ["f", "grad", "g", "c", "Px", "Ax"])
+    defects = ca.Function(f"pf_{NAME}_defects", [w, p], [mpc._defects(w, p)], ["w", "p"],
+                          ["g"])
+    return [lin, defects, *_guess_functions(mpc)]
+
+
+def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLibrary:
+    """Write the C library of ``mpc`` (``solver="rti"``) into ``folder``.
+
+    Parameters
+    ----------
+    mpc : NonlinearMPC
+        The controller; its QP is emitted with :func:`embedded_solver`'s settings.
+    folder : Path
+        Output folder (outside the package; old generated files are replaced).
+    vehicle : str
+        Vehicle name, for the header's comment.
+
+    Returns
+    -------
+    GeneratedLibrary
+        The folder and the vector lengths.
+
+    Raises
+    ------
+    CodegenError
+        If the controller is not a real-time iteration, or OSQP's code generation fails.
+    """
+    _check_settings(mpc.settings)
+    folder = Path(folder)
+    osqp_dir = folder / "osqp"
+    if osqp_dir.exists():
+        shutil.rmtree(osqp_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        embedded_solver(mpc).codegen(str(osqp_dir), parameters="matrices", extension_name=None,
+                                     prefix=PREFIX, force_rewrite=True)
+    except Exception as exc:  # OSQP asserts and raises its own types
+        raise CodegenError(f"OSQP codegen into {osqp_dir}: expected success, got {exc!r}"
+                           ) from exc
+    for extra in ("emosqp.c", "Makefile"):
+        (osqp_dir / extra).unlink(missing_ok=True)
+    funcs = _functions(mpc)
+    casadi_sources(funcs, folder, f"pf_{NAME}_funcs")
+    s = mpc.settings
+    A = mpc._A_sp
+    source = SOURCE.substitute(
+        prefix=PREFIX, ng=mpc._ng, nc=mpc._nc, nnzp=mpc._P_sp.nnz(), nnza=A.nnz(),
+        step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
+        cl=c_array("cl_", mpc._cl), cu=c_array("cu_", mpc._cu),
+        a_colind=c_array("a_colind_", A.colind(), "int"),
+        a_row=c_array("a_row_", A.row(), "int"),
+        sz_arg=max(max(f.sz_arg() for f in funcs), 1),
+        sz_res=max(max(f.sz_res() for f in funcs), 1),
+        sz_iw=max(max(f.sz_iw() for f in funcs), 1), sz_w=max(max(f.sz_w() for f in funcs), 1))
+    (folder / f"pf_{NAME}.h").write_text(header(mpc, vehicle, ref_layout(mpc)))
+    (folder / f"pf_{NAME}.c").write_text(source)
+    lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=mpc.np_ - NX, nu=NU,
+                           nz=mpc.nw, settings=settings_dict(s), layout=ref_layout(mpc))
+    osqp_src = sorted(p.relative_to(folder).as_posix() for p in (osqp_dir / "src").glob("*.c"))
+    write_project(lib, [f"pf_{NAME}.c", f"pf_{NAME}_funcs.c", f"osqp/{PREFIX}workspace.c",
+                        *osqp_src],
+                  [".", "osqp", "osqp/inc/public", "osqp/inc/private"])
+    lib.write_manifest()
+    return lib
+
+
+def settings_dict(settings: NMPCSettings) -> dict[str, Any]:
+    """The settings as a plain dict (for the manifest and the JSON report).
+
+    Parameters
+    ----------
+    settings : NMPCSettings
+        Controller settings.
+    """
+    return {k: getattr(settings, k) for k in settings.__dataclass_fields__}
+
+
+def sample_rows(mpc: NonlinearMPC, n: int = 200, seed: int = 0) -> Array:
+    """``n`` seeded ``[x, ref]`` rows of a closed loop (see :func:`closed_loop_rows`).
+
+    Parameters
+    ----------
+    mpc : NonlinearMPC
+        The controller (for the model, the horizon and ``dt``).
+    n : int
+        Number of rows.
+    seed : int
+        Random seed.
+    """
+    return closed_loop_rows(mpc, n, seed)[0]
+
+
+def closed_loop_rows(mpc: NonlinearMPC, n: int = 200, seed: int = 0
+                     ) -> tuple[Array, tuple[Array, Array, Array]]:
+    """``n`` seeded ``[x, ref]`` rows of a closed loop on the controller's own interval model.
+
+    From the trimmed glide at the design brake, 300 m up, the state follows the NMPC's interval
+    function ``F`` under the Python twin plus ``N(0, 0.01)`` noise on every state; the path is
+    a straight line from the current position along a track that jumps by ``U(-0.8, 0.8) rad``
+    every 25 steps; reference positions advance along it at the trim's horizontal speed and
+    sink rate, headings and tracks are the track; a constant seeded wind up to 3 m/s.
+
+    Parameters
+    ----------
+    mpc : NonlinearMPC
+        The controller (for the model, the horizon and ``dt``).
+    n : int
+        Number of rows.
+    seed : int
+        Random seed.
+
+    Returns
+    -------
+    rows : (n, 12 + NREF) array
+        The rows.
+    twin_steps : tuple of arrays
+        What :func:`python_steps` of a fresh :func:`python_twin` returns on the rows (the twin
+        flew them): commands, step times (s), OSQP iterations.
+    """
+    s = mpc.settings
+    N = s.horizon
+    rng = np.random.default_rng(seed)
+    tp = trim(mpc.model, s.design_brake, 0.0)
+    twin = python_twin(mpc.model, s)
+    speed = rng.uniform(0.0, 3.0)
+    angle = rng.uniform(-np.pi, np.pi)
+    wind = np.array([speed * np.cos(angle), speed * np.sin(angle), 0.0])
+    x = tp.x.copy()
+    x[2] = 300.0
+    u_prev = np.array([s.design_brake, 0.0])
+    track = float(x[5])
+    t = s.dt * np.arange(1, N + 1)
+    rows = np.zeros((n, mpc.np_))
+    us, times, its = np.zeros((n, NU)), np.zeros(n), np.zeros(n)
+    layout = ref_layout(mpc)
+    for k in range(n):
+        if k % 25 == 0 and k > 0:
+            track += rng.uniform(-0.8, 0.8)
+        d = np.array([np.cos(track), np.sin(track)])
+        pos = np.vstack([x[0] + tp.horizontal_speed * t * d[0] + wind[0] * t,
+                         x[1] + tp.horizontal_speed * t * d[1] + wind[1] * t,
+                         x[2] - tp.sink_rate * t])
+        heads = np.full(N, track)
+        blocks = {"ref_positions": pos.ravel(order="F"), "ref_headings": heads,
+                  "ref_tracks": heads, "wind": wind, "u_prev": u_prev,
+                  "ds_ref": np.array([s.design_brake])}
+        ref = np.concatenate([blocks[name] for name in layout])
+        rows[k] = np.concatenate([x, ref])
+        t0 = time.perf_counter()
+        res = twin.solve(x, pos, heads, wind, u_prev, **_keywords(ref, layout))
+        times[k] = time.perf_counter() - t0
+        u_prev = np.asarray(res.u, dtype=float)
+        us[k], its[k] = u_prev, res.info.get("qp_iterations", 0)
+        x = np.asarray(mpc._F(x, u_prev, wind), dtype=float).ravel()
+        x = x + rng.normal(0.0, 0.01, NX)
+    return rows, (us, times, its)
+
+
+def python_steps(mpc: NonlinearMPC, rows: Array) -> tuple[Array, Array, Array]:
+    """Run ``rows`` through ``mpc.solve`` in order.
+
+    Parameters
+    ----------
+    mpc : NonlinearMPC
+        A controller (its previous solution carries from row to row, as in the C driver).
+    rows : (K, 12 + NREF) array
+        ``[x, ref]`` rows in the layout of ``pf_nmpc.h``.
+
+    Returns
+    -------
+    u : (K, 2) array
+        Commands ``[delta_s, delta_a]``.
+    times : (K,) array
+        Wall time of each ``solve`` call, s.
+    iterations : (K,) array
+        OSQP iterations of each step.
+    """
+    layout = ref_layout(mpc)
+    u, t, its = np.zeros((len(rows), NU)), np.zeros(len(rows)), np.zeros(len(rows))
+    for k, row in enumerate(rows):
+        ref = row[NX:]
+        args = _blocks(ref, layout)
+        t0 = time.perf_counter()
+        res = mpc.solve(row[:NX], args["ref_positions"], args["ref_headings"], args["wind"],
+                        args["u_prev"], **_keywords(ref, layout))
+        t[k] = time.perf_counter() - t0
+        u[k] = res.u
+        its[k] = res.info.get("qp_iterations", 0)
+    return u, t, its
+
+
+def _blocks(ref: Array, layout: dict[str, tuple[int, int]]) -> dict[str, Any]:
+    """The blocks of a ``ref`` vector as :meth:`NonlinearMPC.solve` takes them."""
+    out: dict[str, Any] = {name: ref[a:a + n] for name, (a, n) in layout.items()}
+    out["ref_positions"] = out["ref_positions"].reshape(3, -1, order="F")
+    if "ds_ref" in out:
+        out["ds_ref"] = float(out["ds_ref"][0])
+    return out
+
+
+def _keywords(ref: Array, layout: dict[str, tuple[int, int]]) -> dict[str, Any]:
+    """The keyword arguments of :meth:`NonlinearMPC.solve` held in ``ref``."""
+    blocks = _blocks(ref, layout)
+    return {k: blocks[k] for k in ("ref_tracks", "ds_ref") if k in blocks}
+
+
+VALGRIND_STEPS = 10
+"""Rows run under valgrind by :func:`check` (memcheck runs the step about 50 times slower)."""
+
+
+def check(lib: GeneratedLibrary, mpc: NonlinearMPC, n: int = 200, seed: int = 0,
+          repeats: int = 3, valgrind: bool = True) -> dict[str, Any]:
+    """Run the same ``n`` seeded rows (:func:`sample_rows`) through the C library and Python.
+
+    Parameters
+    ----------
+    lib : GeneratedLibrary
+        The built library of ``mpc``.
+    mpc : NonlinearMPC
+        The controller it was generated from (reset here).
+    n, seed : int
+        Number of rows and their seed.
+    repeats : int
+        Timing runs of the sequence.
+    valgrind : bool
+        Also run valgrind memcheck on the test driver (first :data:`VALGRIND_STEPS` rows).
+
+    Returns
+    -------
+    dict
+        ``max_abs_diff`` (C against the Python twin: same QPs, same OSQP settings),
+        ``max_abs_diff_controller`` (C against :class:`NonlinearMPC` as it flies in Python,
+        with polishing), ``iterations_match``, the Python step times (us) and the C-side report
+        of :func:`~mpc_parafoil.codegen.common.measure_c`.
+    """
+    rows, (u_twin, t_twin, its) = closed_loop_rows(mpc, n, seed)
+    out, report = measure_c(lib, rows, repeats, valgrind, VALGRIND_STEPS)
+    mpc.reset()
+    u_py, t_py, _ = python_steps(mpc, rows)
+    return {
+        "controller": NAME, "steps": n, "seed": seed,
+        "max_abs_diff": float(np.max(np.abs(out[:, :NU] - u_twin))),
+        "max_abs_diff_controller": float(np.max(np.abs(out[:, :NU] - u_py))),
+        "iterations_match": float(np.mean(out[:, NU + 2] == its)),
+        "c_iterations_mean": float(np.mean(out[:, NU + 2])),
+        **report,
+        "python_step_us_median": float(np.median(t_py) * 1e6),
+        "python_twin_step_us_median": float(np.median(t_twin) * 1e6),
+    }
