@@ -409,7 +409,7 @@ class NonlinearMPC:
         roll = F.mapaccum(N)(x0, ca.repmat(u0, 1, N), ca.repmat(wind, 1, N))
         rollout = ca.Function("nmpc_rollout", [p, u0], [roll], ["p", "u"], ["X"])
         self.compiled = False
-        self._lin_native = self._def_native = self._merit_native = None
+        self._lin_native = self._def_native = self._merit_native = self._F_native = None
         self._lin, self._defects, self._rollout, self._merit = lin, defects, rollout, merit
         if s.compile:
             try:
@@ -417,14 +417,20 @@ class NonlinearMPC:
 
                 self._lin_native = native(lin)
                 self._def_native = native(defects)
+                self._F_native = native(F)
                 if s.solver == "sqp":
                     self._merit_native = native(merit)
                 self.compiled = True
             except Exception:  # CompileError, or no compiler: keep the VM (documented)
                 self._lin_native = self._def_native = self._merit_native = None
+                self._F_native = None
         self._bufs = [np.zeros(int(lin.nnz_out(i))) for i in range(lin.n_out())]
         self._gbuf = np.zeros(self._ng)
         self._mbufs = [np.zeros(1), np.zeros(self._ng), np.zeros(self._nc)]
+        self._xbuf = np.zeros(NX)
+        # the QP's constraint matrix, values replaced in place each iteration (dual residual)
+        self._A_csc = sp.csc_matrix((np.zeros(self._A_sp.nnz()), np.array(self._A_sp.row()),
+                                     np.array(self._A_sp.colind())), shape=self._A_sp.shape)
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
         else:
@@ -472,6 +478,14 @@ class NonlinearMPC:
             self._def_native([w, p], [self._gbuf])
             return self._gbuf
         return np.asarray(self._defects(w, p), dtype=float).ravel()
+
+    def _interval_end(self, x: Array, u: Array, wind: Array) -> Array:
+        """State after one interval from ``x`` at ``u`` (the shift's new last column)."""
+        if self._F_native is not None:
+            self._F_native([np.ascontiguousarray(x), np.ascontiguousarray(u),
+                            np.ascontiguousarray(wind)], [self._xbuf])
+            return self._xbuf.copy()
+        return np.asarray(self._F(x, u, wind), dtype=float).ravel()
 
     def _merit_terms(self, w: Array, p: Array) -> tuple[float, float]:
         """Cost and infeasibility ``|g|_1 + |c outside [c_l, c_u]|_1`` at ``w``."""
@@ -524,8 +538,7 @@ class NonlinearMPC:
             # the last state is extended by one interval of the model at the last input (not
             # duplicated: a repeated column is a zero displacement, where the course error
             # has no derivative)
-            x_end = np.asarray(self._F(X[-1], U[-1], p[NX + 5 * N:NX + 5 * N + 3]),
-                               dtype=float).ravel()
+            x_end = self._interval_end(X[-1], U[-1], p[NX + 5 * N:NX + 5 * N + 3])
             X = np.vstack([X[1:], x_end[None, :]])
             U = np.vstack([U[1:], U[-1:]])
             Sl = np.hstack([Sl[:, 1:], Sl[:, -1:]])
@@ -613,8 +626,8 @@ class NonlinearMPC:
                 return self._fallback(st, t0, it, {"osqp_status": res.info.status,
                                                    "qp_iterations": qp_iters})
             y = np.asarray(res.y, dtype=float)
-            A = sp.csc_matrix((Ax, self._A_sp.row(), self._A_sp.colind()), shape=self._A_sp.shape)
-            dual = float(np.max(np.abs(grad + A.T @ y)))
+            self._A_csc.data[:] = Ax
+            dual = float(np.max(np.abs(grad + self._A_csc.T @ y)))
             if s.solver == "sqp":
                 if it == 1:
                     filt: list[tuple[float, float]] = []
