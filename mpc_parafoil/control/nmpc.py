@@ -285,9 +285,11 @@ class NonlinearMPC:
             xk, Aj, Bj = sub(xk, um, wm)
             A, B = ca.mtimes(Aj, A), ca.mtimes(Aj, B) + Bj
         FJ = ca.Function("nmpc_interval_jac", [xm, um, wm], [xk, A, B])
+        # values only (a call of ``sub`` would evaluate its Jacobians too)
+        sub_value = ca.Function("nmpc_rk4_sub_value", [x, u, wd], [xf])
         xk = xm
         for _ in range(s.n_substeps):
-            xk = sub(xk, um, wm)[0]
+            xk = sub_value(xk, um, wm)
         F = ca.Function("nmpc_interval", [xm, um, wm], [xk])
         return F, FJ
 
