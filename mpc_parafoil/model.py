@@ -21,13 +21,17 @@ __all__ = [
     "FORMULATIONS",
     "INPUT_NAMES",
     "STATE_NAMES",
+    "TWO_BODY_FORMULATIONS",
     "ModelOptions",
     "ParafoilModel",
     "build_model",
 ]
 
-Formulation = Literal["rigid6", "seed6"]
+Formulation = Literal["rigid6", "seed6", "ninedof"]
 FORMULATIONS: tuple[str, ...] = get_args(Formulation)
+#: Formulations with another state vector (``ninedof``: 18 states, see its module).
+TWO_BODY_FORMULATIONS: tuple[str, ...] = ("ninedof",)
+_RIGID_FORMULATIONS = tuple(f for f in FORMULATIONS if f not in TWO_BODY_FORMULATIONS)
 
 STATE_NAMES: tuple[str, ...] = (
     "pN", "pE", "pU", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
@@ -79,22 +83,23 @@ class ParafoilModel:
     Attributes
     ----------
     formulation : str
-        ``"rigid6"`` (well-posed rigid body about the mass centre) or ``"seed6"`` (the seed's
-        Appendix B right-hand side).
+        ``"rigid6"`` (well-posed rigid body about the mass centre), ``"seed6"`` (the seed's
+        Appendix B right-hand side) or ``"ninedof"`` (canopy and payload, 18 states).
     vehicle : Vehicle
         The parameters the functions were built from.
     options : ModelOptions
         Variant switches.
     dynamics : casadi.Function
-        ``dynamics(x[12], u[2], wind[3]) -> xdot[12]``; ``wind`` in inertial north-east-up, m/s.
+        ``dynamics(x[nx], u[2], wind[3]) -> xdot[nx]``; ``wind`` in inertial north-east-up, m/s.
     air_data : casadi.Function
-        ``air_data(x[12], wind[3]) -> (airspeed, alpha, beta)``: canopy airspeed (m/s), canopy angle
-        of attack measured from the chord (rad) and sideslip (rad).
+        ``air_data(x[nx], wind[3]) -> (airspeed, alpha, beta)``: canopy airspeed (m/s), canopy
+        angle of attack measured from the chord (rad) and sideslip (rad).
     state_names, state_units : tuple of str
-        ``pN, pE, pU, phi, theta, psi, u, v, w, p, q, r`` and their SI units.
+        ``pN, pE, pU, phi, theta, psi, u, v, w, p, q, r`` and their SI units (``ninedof``
+        appends the payload's ``phi_p, theta_p, psi_p, p_p, q_p, r_p``).
     input_names, input_units : tuple of str
         ``delta_s, delta_a`` (dimensionless).
-    state_lower, state_upper : (12,) array
+    state_lower, state_upper : (nx,) array
         Validity envelope of the states (roll and pitch within +-85 deg; the rest unbounded).
     input_lower, input_upper : (2,) array
         Input box: ``delta_s`` in [0, 1], ``delta_a`` in [-1, 1].
@@ -148,7 +153,7 @@ class ParafoilModel:
         u: npt.ArrayLike = (0.0, 0.0),
         wind: npt.ArrayLike = (0.0, 0.0, 0.0),
     ) -> npt.NDArray[np.float64]:
-        """Evaluate the dynamics numerically; returns the (12,) state derivative."""
+        """Evaluate the dynamics numerically; returns the (nx,) state derivative."""
         x_, u_, w_ = self.check_vectors(x, u, wind)
         return np.asarray(self.dynamics(x_, u_, w_), dtype=float).ravel()
 
@@ -156,6 +161,49 @@ class ParafoilModel:
         """Evaluate ``(airspeed, alpha, beta)`` numerically (m/s, rad, rad)."""
         x_, _, w_ = self.check_vectors(x, np.zeros(self.nu), wind)
         return tuple(float(v) for v in self.air_data(x_, w_))
+
+    def to_rigid6(
+        self, x: npt.ArrayLike, body: Literal["payload", "canopy"] = "payload"
+    ) -> npt.NDArray[np.float64]:
+        """The ``rigid6`` state (12,) equivalent to a state of this model.
+
+        A 12-state formulation returns a validated copy of ``x``; ``ninedof`` maps it by
+        :func:`~mpc_parafoil.dynamics.ninedof.to_rigid6` (system mass centre, attitude and rates
+        of ``body``: ``"payload"``, where the navigation sensors sit, or ``"canopy"``).
+
+        Parameters
+        ----------
+        x : (nx,) array
+            A state of this model (SI units, rad).
+        body : {"payload", "canopy"}
+            Whose attitude and rates a two-body state maps to.
+        """
+        x_ = self.check_vectors(x, np.zeros(self.nu), np.zeros(3))[0]
+        if self.formulation not in TWO_BODY_FORMULATIONS:
+            return x_.copy()
+        from mpc_parafoil.dynamics.ninedof import to_rigid6
+
+        return to_rigid6(x_, self.vehicle, body)
+
+    def from_rigid6(self, x6: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """The state of this model for a ``rigid6`` state (12,), e.g. a release state.
+
+        A 12-state formulation returns a validated copy; ``ninedof`` the rigid motion of both
+        bodies (:func:`~mpc_parafoil.dynamics.ninedof.from_rigid6`).
+
+        Parameters
+        ----------
+        x6 : (12,) array
+            ``[pN, pE, pU, phi, theta, psi, u, v, w, p, q, r]`` (SI units, rad).
+        """
+        arr = np.asarray(x6, dtype=float).ravel()
+        if arr.size != 12 or not np.all(np.isfinite(arr)):
+            raise ModelError(f"x6: expected 12 finite values, got {arr.size}")
+        if self.formulation not in TWO_BODY_FORMULATIONS:
+            return arr.copy()
+        from mpc_parafoil.dynamics.ninedof import from_rigid6
+
+        return from_rigid6(arr, self.vehicle)
 
     def check_vectors(
         self, x: npt.ArrayLike, u: npt.ArrayLike, wind: npt.ArrayLike
@@ -183,9 +231,10 @@ def build_model(
     ----------
     vehicle : Vehicle
         Parameters, e.g. from :func:`~mpc_parafoil.vehicle.load_vehicle`.
-    formulation : {"rigid6", "seed6"}
+    formulation : {"rigid6", "seed6", "ninedof"}
         ``rigid6`` is the corrected, well-posed 6-DOF rigid body; ``seed6`` the seed's own
-        right-hand side (see ``docs/model.md``).
+        right-hand side (see ``docs/model.md``); ``ninedof`` the canopy-payload two-body model
+        with 18 states (``docs/ninedof.md``).
     options : ModelOptions, optional
         Variant switches (Munk moment).
 
@@ -202,8 +251,13 @@ def build_model(
         from mpc_parafoil.dynamics.seed6 import build_seed6
 
         dyn, air = build_seed6(vehicle, opts)
+    elif formulation == "ninedof":
+        from mpc_parafoil.dynamics.ninedof import build_ninedof
+
+        return build_ninedof(vehicle, opts)
     else:
-        raise ModelError(f"formulation: expected one of {list(FORMULATIONS)}, got {formulation!r}")
+        raise ModelError(f"formulation: expected one of {list(_RIGID_FORMULATIONS)} or the "
+                         f"two-body {TWO_BODY_FORMULATIONS[0]!r}, got {formulation!r}")
     return ParafoilModel(
         formulation=formulation, vehicle=vehicle, options=opts, dynamics=dyn, air_data=air
     )

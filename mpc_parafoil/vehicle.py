@@ -30,6 +30,7 @@ __all__ = [
     "ApparentMassSpec",
     "Canopy",
     "Environment",
+    "Joint",
     "MassProperties",
     "Payload",
     "Vehicle",
@@ -327,6 +328,58 @@ class ActuatorSpec:
 
 
 @dataclass(frozen=True)
+class Joint:
+    """The confluence point joining canopy and payload, for two-body formulations (``ninedof``).
+
+    Positions are in the body axes of the rigid system (x forward, y starboard, z down) relative
+    to the system mass centre, with canopy and payload aligned. The payload's mass, mass centre
+    and inertia are what the ``[mass]`` totals leave after the canopy's share, so the two bodies
+    together have exactly the mass, mass centre and inertia of ``[mass]``.
+
+    Attributes
+    ----------
+    position : Vector3
+        Confluence point C, where the risers meet the payload, m.
+    canopy_mass : float
+        Mass of the canopy body (fabric and suspension lines), kg. The surrounding air the
+        canopy accelerates is the apparent mass of ``[apparent_mass]``, not part of this.
+    canopy_mass_position : Vector3
+        Mass centre of the canopy body, m.
+    canopy_inertia : Matrix3
+        Inertia of the canopy body about its own mass centre, body axes, kg m^2 (matrix
+        entries, as ``mass.inertia``).
+    stiffness : Vector3
+        Rotational spring on the relative roll, pitch and yaw of the payload against the canopy,
+        N m/rad (0 for a free axis).
+    damping : Vector3
+        Rotational damper on the relative roll, pitch and yaw rates, N m s/rad.
+    """
+
+    position: Vector3
+    canopy_mass: float
+    canopy_mass_position: Vector3
+    canopy_inertia: Matrix3
+    stiffness: Vector3
+    damping: Vector3
+
+    def __post_init__(self) -> None:
+        _all_finite(self, "joint")
+        J = np.asarray(self.canopy_inertia, dtype=float)
+        scale = max(1.0, float(np.abs(J).max()))
+        _non_negative("joint.canopy_mass", self.canopy_mass, "kg")
+        if not np.allclose(J, J.T, rtol=0.0, atol=1e-12 * scale):
+            raise _fail("joint.canopy_inertia", "a symmetric 3x3 matrix", self.canopy_inertia)
+        eig = np.linalg.eigvalsh(J)
+        if eig.min() < -1e-12 * scale:
+            raise _fail("joint.canopy_inertia",
+                        "a positive semi-definite matrix (all eigenvalues >= 0 kg m^2)",
+                        f"eigenvalues {np.round(eig, 6).tolist()}")
+        for name, unit in (("stiffness", "N m/rad"), ("damping", "N m s/rad")):
+            for i, value in enumerate(getattr(self, name)):
+                _non_negative(f"joint.{name}[{i}]", value, unit)
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """A complete parafoil-payload vehicle definition (SI units, body axes at the mass centre).
 
@@ -336,6 +389,9 @@ class Vehicle:
         Identifier (the file stem for built-ins) and one line of text.
     environment, mass, canopy, payload, apparent_mass, aero, actuator : dataclass
         The sections of the vehicle file, each a validated frozen dataclass.
+    joint : Joint or None
+        The optional ``[joint]`` section (two-body formulations); ``None`` when the file has none,
+        and ``ninedof`` then derives one (``mpc_parafoil.dynamics.joint.default_joint``).
     source : str
         Where it was loaded from (not part of equality).
     """
@@ -349,6 +405,7 @@ class Vehicle:
     apparent_mass: ApparentMassSpec
     aero: AeroCoefficients
     actuator: ActuatorSpec
+    joint: Joint | None = None
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -369,6 +426,7 @@ _SECTIONS: dict[str, type] = {
     "aero": AeroCoefficients,
     "actuator": ActuatorSpec,
 }
+_OPTIONAL_SECTIONS: dict[str, type] = {"joint": Joint}
 
 
 def _coerce(where: str, hint: Any, value: Any) -> Any:
@@ -429,7 +487,7 @@ def vehicle_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Vehicl
     VehicleError
         Naming the offending field, what was expected and what was found.
     """
-    top = {"name", "description", *_SECTIONS}
+    top = {"name", "description", *_SECTIONS, *_OPTIONAL_SECTIONS}
     unknown = sorted(set(data) - top)
     if unknown:
         raise _fail(unknown[0], f"a known top-level key ({', '.join(sorted(top))})",
@@ -444,6 +502,9 @@ def vehicle_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Vehicl
         if key not in data:
             raise _fail(f"[{key}]", "this section to be present", "nothing")
         parts[key] = _section(key, cls, data[key])
+    for key, cls in _OPTIONAL_SECTIONS.items():
+        if key in data:
+            parts[key] = _section(key, cls, data[key])
     return Vehicle(name=data["name"], description=data["description"], source=source, **parts)
 
 
