@@ -158,12 +158,14 @@ def cmd_simulate(args: argparse.Namespace, argv: Sequence[str]) -> int:
     x0 = release_state(altitude=args.altitude, u=args.u0, w=args.w0, wind=wind)
     if args.compare:
         other = "seed6" if args.formulation == "rigid6" else "rigid6"
-        models.append(_model(SEED_VEHICLE if other == "seed6" else DEFAULT_VEHICLE, other,
-                             args.munk))
+        # ninedof is compared with rigid6 of the same vehicle
+        beside = args.vehicle if args.formulation == "ninedof" else DEFAULT_VEHICLE
+        models.append(_model(SEED_VEHICLE if other == "seed6" else beside, other, args.munk))
     trajs: dict[str, Trajectory] = {}
-    for model in models:
-        traj = simulate(model, x0, controls=controls, wind=wind, t_final=args.duration,
-                        dt=args.dt, method=args.method, compile=args.compile)
+    for model in models:  # the release state mapped to each model's states (ninedof: 18)
+        traj = simulate(model, model.from_rigid6(x0), controls=controls, wind=wind,
+                        t_final=args.duration, dt=args.dt, method=args.method,
+                        compile=args.compile)
         trajs[f"{model.formulation} ({model.vehicle.name})"] = traj
     main_traj = next(iter(trajs.values()))
 
@@ -178,7 +180,7 @@ def cmd_simulate(args: argparse.Namespace, argv: Sequence[str]) -> int:
         "munk_moment": args.munk,
         "delta_s": args.brake,
         "delta_a": args.aileron,
-        "release_state": [float(v) for v in x0],
+        "release_state": [float(v) for v in models[0].from_rigid6(x0)],
         "wind": {"constant_neu_m_s": list(args.wind) if args.wind is not None else None,
                  "speed_m_s": args.wind_speed, "from_deg": args.wind_from, "shear": args.shear,
                  "turbulence": args.turbulence, "seed": args.seed},
@@ -405,7 +407,7 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
     controllers = {"both": ("lmpc", "pp"), "all": ("lmpc", "pp", "nmpc")}.get(
         args.controller, (args.controller,))
     model = _model(args.vehicle, "rigid6", False)
-    results = {c: run_drop(scenario, c, model=model)  # type: ignore[arg-type]
+    results = {c: run_drop(scenario, c, model=model)
                for c in controllers}
     out = _out_folder(args.out)
     first = next(iter(results.values()))

@@ -180,7 +180,8 @@ def _target(s: DropScenario) -> Any:
 
 def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
              model: ParafoilModel | None = None,
-             envelope: GlideEnvelope | None = None) -> DropResult:
+             envelope: GlideEnvelope | None = None,
+             plant: ParafoilModel | None = None) -> DropResult:
     """Plan and fly one drop.
 
     Parameters
@@ -193,6 +194,10 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
         The plant and design model (default ``rigid6`` of the scenario's vehicle).
     envelope : GlideEnvelope, optional
         The planner's limits (default: from the model's polar; pass it to save time in loops).
+    plant : ParafoilModel, optional
+        The model flown as the truth (default ``model``), e.g. ``ninedof`` of the same vehicle;
+        the planner, the autopilot and the estimator stay on ``model``, and the release state
+        is mapped to the plant by ``plant.from_rigid6``.
     """
     if controller not in CONTROLLERS:
         raise GuidanceError(f"controller: expected one of {list(CONTROLLERS)}, got "
@@ -240,8 +245,10 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
     else:
         nav = ExtendedKalmanFilter(model, x0, NavConfig(dt=0.05), wind0=(0.0, 0.0))
         suite = SensorSuite.default(seed=s.seed)
-    log = fly(model, autopilot, x0, wind=wind, navigation=nav, sensors=suite,
-              target=target if s.target == "window" else None, nav_dt=0.05, t_max=400.0)
+    truth = plant if plant is not None else model
+    log = fly(model, autopilot, truth.from_rigid6(x0), wind=wind, navigation=nav, sensors=suite,
+              target=target if s.target == "window" else None, nav_dt=0.05, t_max=400.0,
+              plant=plant)
     log.meta.update({"seed": s.seed, "controller": controller})
     metrics = flight_metrics(log, target)
     metrics["replan_count"] = replanner.count if replanner is not None else 0

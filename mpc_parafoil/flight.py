@@ -11,11 +11,19 @@ autopilot at theirs, each sampled and held (zero-order hold) in between:
 
 The run ends at the ground, after crossing a window's facade plane, at ``t_max``, or when the
 plant diverges; the :class:`FlightLog` holds everything and :func:`flight_metrics` scores it.
+
+The plant may be another model than the one the autopilot and the estimator were designed on
+(``plant=``), e.g. the two-body ``ninedof`` flown by a ``rigid6`` design. The loop then sees the
+plant only through its ``rigid6`` view, :meth:`~mpc_parafoil.model.ParafoilModel.to_rigid6`
+(system mass centre, payload attitude and rates, where the sensors sit): sensors, perfect
+navigation, the wind lookup, the ground and facade stops, the logged ``x`` and the metrics all
+use it, and ``FlightLog.plant_x`` keeps the full plant state.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -25,7 +33,7 @@ import numpy.typing as npt
 from mpc_parafoil.actuator import Actuator
 from mpc_parafoil.control.base import Fallback, StepResult
 from mpc_parafoil.errors import SimulationError
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import TWO_BODY_FORMULATIONS, ParafoilModel
 from mpc_parafoil.navigation import Estimate, Navigation, PerfectNavigation
 from mpc_parafoil.simulate import Simulator, wind_function
 
@@ -76,7 +84,8 @@ class FlightLog:
     Attributes
     ----------
     t, x, u_cmd, u, wind, saturated : arrays
-        Plant-rate time (s), true state, held command, applied deflection, wind (NEU m/s) and
+        Plant-rate time (s), true state (12 columns: the plant's ``rigid6`` view when the plant
+        has another state vector), held command, applied deflection, wind (NEU m/s) and
         actuator saturation flags per channel.
     est_t, est_x, est_wind : arrays
         Navigation-rate time, estimated state and wind.
@@ -92,6 +101,10 @@ class FlightLog:
         Why the flight ended: ``ground``, ``facade``, ``time`` or ``diverged``.
     meta : dict
         Autopilot, vehicle, seeds and settings, for the record.
+    plant_x : array or None
+        Plant-rate full plant state, ``(N, plant.nx)``, when the plant's state vector is not
+        the design model's (``ninedof`` flown by a ``rigid6`` design); ``None`` otherwise, when
+        ``x`` is the plant state.
     """
 
     t: Array
@@ -111,6 +124,25 @@ class FlightLog:
     references: dict[str, Array]
     end: str
     meta: dict[str, Any] = field(default_factory=dict)
+    plant_x: Array | None = None
+
+
+def _plant_view(plant: ParafoilModel, model: ParafoilModel) -> Callable[[Array], Array] | None:
+    """The map from the plant state to the design model's, ``None`` when they are the same."""
+    if plant.nx == model.nx:
+        if plant.state_names != model.state_names:
+            raise SimulationError(f"plant: expected the states {list(model.state_names)} of the "
+                                  f"design model, got {list(plant.state_names)}")
+        return None
+    if model.nx != 12 or plant.formulation not in TWO_BODY_FORMULATIONS:
+        raise SimulationError(
+            f"plant: expected the design model's states, or a two-body plant "
+            f"{list(TWO_BODY_FORMULATIONS)} with a 12-state design model, got the design "
+            f"{model.formulation} ({model.nx} states) and the plant {plant.formulation} "
+            f"({plant.nx} states)")
+    from mpc_parafoil.dynamics.ninedof import rigid6_view
+
+    return rigid6_view(plant.vehicle)  # = plant.to_rigid6, with the mass split done once
 
 
 def _facade_distance(position: Array, target: Any) -> float:
@@ -134,17 +166,20 @@ def fly(
     t_max: float = 300.0,
     stop_altitude: float = 0.0,
     actuator: Actuator | None = None,
+    plant: ParafoilModel | None = None,
 ) -> FlightLog:
     """Fly one closed-loop drop (see the module docstring).
 
     Parameters
     ----------
     model : ParafoilModel
-        The plant.
+        The design model of the autopilot and the estimator, and the plant unless ``plant``
+        is given.
     autopilot : Autopilot
         Guidance and control; its ``dt`` must be a multiple of ``plant_dt``.
-    x0 : (12,) array
-        True release state.
+    x0 : (plant.nx,) array
+        True release state of the plant (for ``ninedof``, e.g.
+        ``plant.from_rigid6(release_state(...))``).
     wind : optional
         Wind field (constant vector, callable or object with ``at``); still air if ``None``.
     navigation : Navigation, optional
@@ -161,7 +196,17 @@ def fly(
     stop_altitude : float
         Ground altitude, m.
     actuator : Actuator, optional
-        Default: from the vehicle file's ``[actuator]`` at ``plant_dt``.
+        Default: from the plant vehicle file's ``[actuator]`` at ``plant_dt``.
+    plant : ParafoilModel, optional
+        The model integrated as the truth (default: ``model``). Its states must be the
+        design model's, or a two-body formulation (``ninedof``) seen through its ``rigid6``
+        view when ``model`` has 12 states.
+
+    Raises
+    ------
+    SimulationError
+        On rates that are not multiples of ``plant_dt`` or a plant the design model cannot
+        be compared with.
     """
     ratio_c = autopilot.dt / plant_dt
     ratio_n = nav_dt / plant_dt
@@ -171,15 +216,18 @@ def fly(
                                   f"got ratio {ratio:.6g}")
     every_c, every_n = round(ratio_c), round(ratio_n)
     nav = navigation if navigation is not None else PerfectNavigation()
-    plant = Simulator(model, dt=plant_dt)
-    act = actuator or Actuator(model.vehicle.actuator, plant_dt)
+    truth = plant if plant is not None else model
+    view = _plant_view(truth, model)
+    sim = Simulator(truth, dt=plant_dt)
+    act = actuator or Actuator(truth.vehicle.actuator, plant_dt)
     w_fn, _ = wind_function(wind)
-    x = np.asarray(x0, dtype=float).ravel().copy()
-    model.check_vectors(x, np.zeros(model.nu), np.zeros(3))
+    xp = truth.check_vectors(x0, np.zeros(truth.nu), np.zeros(3))[0].copy()
+    x = view(xp) if view is not None else xp
     autopilot.reset()
     n_max = math.ceil(t_max / plant_dt)
     T: list[Any] = []
     X: list[Any] = []
+    XP: list[Any] = []
     UC: list[Any] = []
     U: list[Any] = []
     W: list[Any] = []
@@ -222,22 +270,24 @@ def fly(
         a = act.step(u_cmd)
         T.append(t)
         X.append(x.copy())
+        XP.append(xp.copy())
         UC.append(u_cmd.copy())
         U.append(a.u)
         W.append(w)
         SAT.append(a.saturated)
         u_sum += a.u
-        x_next = plant.step(x, a.u, w)
-        if not np.all(np.isfinite(x_next)) or np.max(np.abs(x_next[6:12])) > 300.0:
+        xp_next = sim.step(xp, a.u, w)
+        if sim.diverged(xp_next)[0]:
             end = "diverged"
             break
-        x = x_next
+        xp = xp_next
+        x = view(xp) if view is not None else xp
         crossed = window and outside and _facade_distance(x, target) <= 0.0
         if crossed or x[2] <= stop_altitude:
             # keep the sample past the event, so the crossing can be interpolated
             event: tuple[tuple[list[Any], Any], ...] = (
-                (T, t + plant_dt), (X, x.copy()), (UC, u_cmd.copy()), (U, a.u), (W, w),
-                (SAT, a.saturated))
+                (T, t + plant_dt), (X, x.copy()), (XP, xp.copy()), (UC, u_cmd.copy()),
+                (U, a.u), (W, w), (SAT, a.saturated))
             for series, value in event:
                 series.append(value)
             end = "facade" if crossed else "ground"
@@ -251,9 +301,11 @@ def fly(
         iterations=np.array(IT), status=STAT, fallback=FB,
         references={k: np.array(v[:n_ref]) for k, v in refs.items()}, end=end,
         meta={"autopilot": autopilot.name, "vehicle": model.vehicle.name,
-              "formulation": model.formulation, "plant_dt": plant_dt, "nav_dt": nav_dt,
+              "formulation": model.formulation, "plant_formulation": truth.formulation,
+              "plant_vehicle": truth.vehicle.name, "plant_dt": plant_dt, "nav_dt": nav_dt,
               "controller_dt": autopilot.dt,
               "navigation": "perfect" if isinstance(nav, PerfectNavigation) else "ekf"},
+        plant_x=np.array(XP).reshape(-1, truth.nx) if view is not None else None,
     )
 
 

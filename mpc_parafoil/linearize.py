@@ -5,14 +5,15 @@ is differenced numerically.
 
 Two coordinate sets are offered:
 
-* ``axes="body"``: the model's own states ``[phi, theta, psi, u, v, w, p, q, r]`` (plus
-  ``pN, pE, pU`` in front when navigation states are kept);
+* ``axes="body"``: the model's own states but the position, ``[phi, theta, psi, u, v, w, p, q,
+  r]`` (plus ``pN, pE, pU`` in front when navigation states are kept); any formulation, e.g.
+  ``ninedof`` with the payload's ``phi_p, theta_p, psi_p, p_p, q_p, r_p`` after them;
 * ``axes="wind"``: the seed's section 6.3 states ``[VT, beta, alpha, phi, theta, psi, Ps, Q, Rs]``
   with ``VT = |v|``, ``beta = asin(v / VT)``, ``alpha = atan2(w, u)`` of the mass-centre velocity
   (air-relative in the still air of a trim) and the stability-axis rates
   ``Ps = p cos(alpha) + r sin(alpha)``, ``Rs = -p sin(alpha) + r cos(alpha)``. The wind-axes model
   is the exact linearization of the transformed nonlinear system ``dz/dt = (dz/dx) f(x(z))``,
-  built symbolically from the explicit inverse map.
+  built symbolically from the explicit inverse map. 12-state formulations only.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy.typing as npt
 import scipy.linalg
 
 from mpc_parafoil.errors import ModelError
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import STATE_NAMES, ParafoilModel
 from mpc_parafoil.trim import TrimPoint
 
 __all__ = [
@@ -51,6 +52,8 @@ UNITS: dict[str, str] = {
     "pN": "m", "pE": "m", "pU": "m", "phi": "rad", "theta": "rad", "psi": "rad",
     "u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s", "r": "rad/s",
     "VT": "m/s", "beta": "rad", "alpha": "rad", "Ps": "rad/s", "Q": "rad/s", "Rs": "rad/s",
+    "phi_p": "rad", "theta_p": "rad", "psi_p": "rad", "p_p": "rad/s", "q_p": "rad/s",
+    "r_p": "rad/s",
 }
 WIND_INPUTS: tuple[str, ...] = ("wind_N", "wind_E", "wind_U")
 
@@ -274,15 +277,23 @@ def linearize(
     trim : TrimPoint
         Operating point, from :func:`~mpc_parafoil.trim.trim`.
     axes : {"body", "wind"}
-        Coordinates: the model's body states, or the seed's wind-axes states (module docstring).
+        Coordinates: the model's states after the position (``nx - 3`` of them), or the seed's
+        wind-axes states (module docstring; 12-state formulations only).
     keep_navigation : bool
         Keep ``pN, pE, pU`` as the first three states (dropped by default, as in the seed).
     heading : float, optional
-        Heading ``psi`` of the operating point, rad (default: the trim's, zero).
+        Heading ``psi`` of the operating point, rad (default: the trim's, zero). Every yaw
+        state (``psi``, and ``psi_p`` of ``ninedof``) turns by the same angle.
 
     Returns
     -------
     LinearModel
+
+    Raises
+    ------
+    ModelError
+        On a trim of another model, unknown axes, ``axes="wind"`` on a model that is not a
+        12-state one, or a model whose first states are not ``pN, pE, pU``.
     """
     if trim.formulation != model.formulation or trim.vehicle != model.vehicle.name:
         raise ModelError(
@@ -291,21 +302,30 @@ def linearize(
         )
     if axes not in ("body", "wind"):
         raise ModelError(f"axes: expected 'body' or 'wind', got {axes!r}")
+    if model.state_names[:3] != NAV_STATES:
+        raise ModelError(f"model states: expected {list(NAV_STATES)} first, got "
+                         f"{list(model.state_names[:3])}")
+    if axes == "wind" and model.state_names != STATE_NAMES:
+        raise ModelError(f"axes: expected 'body' for {model.formulation} ({model.nx} states); "
+                         f"'wind' needs the 12 states {list(STATE_NAMES)}")
     x_op = np.array(trim.x, dtype=float)
+    if x_op.size != model.nx:
+        raise ModelError(f"trim.x: expected {model.nx} values, got {x_op.size}")
     if heading is not None:
         if not np.isfinite(heading):
             raise ModelError(f"heading: expected a finite angle in rad, got {heading}")
-        x_op[5] = heading
+        yaw = [i for i, n in enumerate(model.state_names) if n == "psi" or n.startswith("psi_")]
+        x_op[yaw] += heading - x_op[model.state_index("psi")]
     u_op = np.array(trim.u, dtype=float)
 
     nav = ca.SX.sym("nav", 3)
     u = ca.SX.sym("u", model.nu)
     wind = ca.SX.sym("wind", 3)
-    z = ca.SX.sym("z", 9)
+    z = ca.SX.sym("z", model.nx - 3)
     if axes == "body":
         x_full = ca.vertcat(nav, z)
         dz = model.dynamics(x_full, u, wind)[3:]
-        names = BODY_STATES
+        names = tuple(model.state_names[3:])
         z_op = x_op[3:]
     else:
         xb = _wind_to_body(z)

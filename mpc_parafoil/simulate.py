@@ -153,7 +153,11 @@ def release_state(
     Returns
     -------
     (12,) array
-        The state in the order of :data:`~mpc_parafoil.model.STATE_NAMES`.
+        The ``rigid6`` state in the order of :data:`~mpc_parafoil.model.STATE_NAMES`. The
+        release state of a ``ninedof`` model (both bodies aligned, C at its place) is
+        ``model.from_rigid6(release_state(...))``, i.e.
+        :func:`~mpc_parafoil.dynamics.ninedof.from_rigid6`; for 12-state models that is the
+        state itself.
     """
     x = np.array([0.0, 0.0, altitude, 0.0, 0.0, np.deg2rad(heading_deg), u, 0.0, w, 0, 0, 0])
     if wind is not None:
@@ -246,6 +250,9 @@ class Simulator:
         self.method = method
         self.chunk = int(chunk)
         self.compiled_ok = False
+        # divergence is judged on the velocity and rate columns, found by their units
+        self._speed_cols = [i for i, s in enumerate(model.state_units) if s == "m/s"]
+        self._rate_cols = [i for i, s in enumerate(model.state_units) if s == "rad/s"]
         self._air = model.air_data
         self._native_step: NativeFunction | None = None
         self._native_many: NativeFunction | None = None
@@ -279,8 +286,8 @@ class Simulator:
 
         Parameters
         ----------
-        x : (12,) array
-            State.
+        x : (nx,) array
+            State of the model.
         u : (2,) array
             ``[delta_s, delta_a]``, clipped to the input box.
         wind : (3,) array
@@ -305,7 +312,7 @@ class Simulator:
         t_final: float = 60.0,
         stop_altitude: float | None = 0.0,
     ) -> Trajectory:
-        """Simulate from ``x0`` until ``t_final`` (s) or the stop altitude (m, up), if earlier."""
+        """Simulate from ``x0`` (nx,) until ``t_final`` (s) or the stop altitude (m, up)."""
         model = self.model
         x0_, _, _ = model.check_vectors(x0, np.zeros(model.nu), np.zeros(3))
         if not (np.isfinite(t_final) and t_final > 0.0):
@@ -355,7 +362,8 @@ class Simulator:
             "method": self.method,
             "compiled": self.compiled_ok,
         }
-        return Trajectory(t=times, x=X, u=U, wind=W, air=air, status=status, meta=meta)
+        return Trajectory(t=times, x=X, u=U, wind=W, air=air, status=status, meta=meta,
+                          state_names=model.state_names)
 
     def _run_chunks(
         self,
@@ -469,15 +477,29 @@ class Simulator:
                                  out[2, s : s + AIR_BLOCK]])
         return np.ascontiguousarray(out[:, :n].T)
 
-    @staticmethod
-    def _first_event(
-        X: Array, new: range, stop_altitude: float | None
-    ) -> tuple[int, str] | None:
-        block = X[new.start : new.stop]
+    def diverged(self, x: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """Divergence flags, one per row: a non-finite state, a velocity state above
+        ``DIVERGENCE_SPEED`` (m/s) or a rate above ``DIVERGENCE_RATE`` (rad/s).
+
+        Parameters
+        ----------
+        x : (nx,) or (M, nx) array
+            States of the model; velocity and rate columns are those in m/s and rad/s.
+        """
+        block = np.atleast_2d(np.asarray(x, dtype=float))
         with np.errstate(invalid="ignore", over="ignore"):
             bad = ~np.all(np.isfinite(block), axis=1)
-            bad |= np.abs(block[:, 6:9]).max(axis=1) > DIVERGENCE_SPEED
-            bad |= np.abs(block[:, 9:12]).max(axis=1) > DIVERGENCE_RATE
+            for cols, limit in ((self._speed_cols, DIVERGENCE_SPEED),
+                                (self._rate_cols, DIVERGENCE_RATE)):
+                if cols:
+                    bad |= np.abs(block[:, cols]).max(axis=1) > limit
+        return np.asarray(bad, dtype=bool)
+
+    def _first_event(
+        self, X: Array, new: range, stop_altitude: float | None
+    ) -> tuple[int, str] | None:
+        block = X[new.start : new.stop]
+        bad = self.diverged(block)
         below = (
             block[:, 2] <= stop_altitude
             if stop_altitude is not None
@@ -519,8 +541,9 @@ def simulate(
     ----------
     model : ParafoilModel
         The plant.
-    x0 : (12,) array
-        Initial state (SI, rad), altitude above ``stop_altitude``.
+    x0 : (nx,) array
+        Initial state of the model (SI, rad), altitude above ``stop_altitude``; for a
+        ``ninedof`` model e.g. ``model.from_rigid6(release_state(...))``.
     controls : (2,) array, ControlSchedule or callable
         Constant ``(delta_s, delta_a)``, a schedule in time, or ``u(t, x) -> (2,)``.
     wind : None, (3,) array, callable or object with ``at(t, position)``
@@ -530,7 +553,8 @@ def simulate(
     dt : float
         Step, s.
     stop_altitude : float or None
-        Stop when the altitude (m, up) falls to this value; ``None`` = never.
+        Stop when the altitude ``pU`` (m, up) falls to this value; ``None`` = never. ``pU`` is
+        that of the mass centre, or of the confluence point C for ``ninedof``.
     method : {"rk4", "cvodes"}
         Fixed-step RK4 or the adaptive reference integrator.
     compile : bool
@@ -573,7 +597,7 @@ def simulate_batch(
     ----------
     model : ParafoilModel
         The plant.
-    x0 : (B, 12) or (12,) array
+    x0 : (B, nx) or (nx,) array
         Initial states.
     controls : (B, 2) or (2,) array
         Constant inputs per flight.
@@ -590,7 +614,7 @@ def simulate_batch(
 
     Returns
     -------
-    (B, N + 1, 12) array
+    (B, N + 1, nx) array
         State histories on the common grid ``dt * arange(N + 1)``; no ground stop (the batch is
         rectangular; truncate with the altitude column).
     """

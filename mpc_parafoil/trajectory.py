@@ -31,8 +31,8 @@ class Trajectory:
     ----------
     t : (N,) array
         Time, s, from release.
-    x : (N, 12) array
-        States in the order of :data:`~mpc_parafoil.model.STATE_NAMES` (SI, rad).
+    x : (N, nx) array
+        States in the order of ``state_names`` (SI, rad).
     u : (N, 2) array
         Inputs ``[delta_s, delta_a]`` held from ``t[k]`` to ``t[k+1]`` (the last row repeats).
     wind : (N, 3) array
@@ -46,6 +46,11 @@ class Trajectory:
         trajectory ends at the last sample before that).
     meta : dict
         Vehicle, formulation, step and method, for the record.
+    state_names : tuple of str
+        Names of the columns of ``x``: the model's (default the ``rigid6``
+        :data:`~mpc_parafoil.model.STATE_NAMES`; ``ninedof`` has 18). The first twelve of every
+        formulation are ``pN, pE, pU, phi, theta, psi, u, v, w, p, q, r``, which
+        :meth:`summary` reads.
     """
 
     t: Array
@@ -55,11 +60,17 @@ class Trajectory:
     air: Array
     status: str = "completed"
     meta: dict[str, Any] = field(default_factory=dict)
+    state_names: tuple[str, ...] = STATE_NAMES
 
     def __post_init__(self) -> None:
+        names = tuple(str(s) for s in self.state_names)
+        if names[:12] != STATE_NAMES or len(set(names)) != len(names):
+            raise SimulationError(f"Trajectory.state_names: expected distinct names starting "
+                                  f"with {list(STATE_NAMES)}, got {list(names)}")
+        object.__setattr__(self, "state_names", names)
         n = self.t.shape[0]
-        for name, arr, cols in (("x", self.x, 12), ("u", self.u, 2), ("wind", self.wind, 3),
-                                ("air", self.air, 3)):
+        for name, arr, cols in (("x", self.x, len(names)), ("u", self.u, 2),
+                                ("wind", self.wind, 3), ("air", self.air, 3)):
             if arr.shape != (n, cols):
                 raise SimulationError(f"Trajectory.{name}: expected shape ({n}, {cols}), "
                                       f"got {arr.shape}")
@@ -72,17 +83,18 @@ class Trajectory:
 
     def state(self, name: str) -> Array:
         """One state's time history by name."""
-        if name not in STATE_NAMES:
-            raise SimulationError(f"state name: expected one of {list(STATE_NAMES)}, got {name!r}")
-        return self.x[:, STATE_NAMES.index(name)]
+        if name not in self.state_names:
+            raise SimulationError(f"state name: expected one of {list(self.state_names)}, "
+                                  f"got {name!r}")
+        return self.x[:, self.state_names.index(name)]
 
     @property
     def columns(self) -> list[str]:
         """Column names of the CSV form."""
-        return ["t", *STATE_NAMES, *INPUT_NAMES, *WIND_NAMES, *AIR_NAMES]
+        return ["t", *self.state_names, *INPUT_NAMES, *WIND_NAMES, *AIR_NAMES]
 
     def table(self) -> Array:
-        """All columns side by side, shape (N, 21)."""
+        """All columns side by side, shape (N, nx + 9)."""
         return np.column_stack([self.t, self.x, self.u, self.wind, self.air])
 
     def summary(self) -> dict[str, Any]:
@@ -125,16 +137,20 @@ class Trajectory:
         np.savez_compressed(
             path, t=self.t, x=self.x, u=self.u, wind=self.wind, air=self.air,
             status=np.array(self.status), meta=np.array(json.dumps(self.meta)),
+            state_names=np.array(self.state_names),
         )
         return path
 
     @classmethod
     def from_npz(cls, path: str | Path) -> Trajectory:
-        """Load a trajectory written by :meth:`to_npz`."""
+        """Load a trajectory written by :meth:`to_npz` (files without names are ``rigid6``)."""
         with np.load(Path(path), allow_pickle=False) as data:
+            names = (tuple(str(s) for s in data["state_names"]) if "state_names" in data.files
+                     else STATE_NAMES)
             return cls(
                 t=data["t"], x=data["x"], u=data["u"], wind=data["wind"], air=data["air"],
                 status=str(data["status"]), meta=json.loads(str(data["meta"])),
+                state_names=names,
             )
 
     def to_csv(self, path: str | Path) -> Path:
@@ -161,9 +177,12 @@ class Trajectory:
             meta = json.loads(first[2:])
             header = next(csv.reader([fh.readline()]))
             data = np.loadtxt(fh, delimiter=",", ndmin=2)
-        expected = ["t", *STATE_NAMES, *INPUT_NAMES, *WIND_NAMES, *AIR_NAMES]
+        tail = [*INPUT_NAMES, *WIND_NAMES, *AIR_NAMES]
+        names = tuple(header[1:len(header) - len(tail)])
+        expected = ["t", *(names if names[:12] == STATE_NAMES else STATE_NAMES), *tail]
         if header != expected:
             raise SimulationError(f"{path}: expected columns {expected}, got {header}")
         status = meta.pop("status", "completed")
-        return cls(t=data[:, 0], x=data[:, 1:13], u=data[:, 13:15], wind=data[:, 15:18],
-                   air=data[:, 18:21], status=status, meta=meta)
+        n = 1 + len(names)
+        return cls(t=data[:, 0], x=data[:, 1:n], u=data[:, n:n + 2], wind=data[:, n + 2:n + 5],
+                   air=data[:, n + 5:n + 8], status=status, meta=meta, state_names=names)

@@ -8,6 +8,10 @@ on them, so a straight glide has ``psi_dot = 0`` and a steady turn a constant ``
 The Jacobian is CasADi's exact one. The first guess comes from a short simulation of the
 straight glide; turns are reached by continuation in ``delta_a`` from the straight glide, so that
 stiff formulations (``seed6`` with the seed's per-degree yaw damping) need no simulation of a turn.
+
+Two-body formulations (``ninedof``) have more unknowns (the payload's attitude and rates);
+:func:`trim` hands them to :func:`~mpc_parafoil.dynamics.ninedof.trim_ninedof`, which returns the
+same :class:`TrimPoint`.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import numpy.typing as npt
 
 from mpc_parafoil.errors import SimulationError, TrimError
 from mpc_parafoil.integrators import rk4_step, rk4_steps
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import TWO_BODY_FORMULATIONS, ParafoilModel
 
 __all__ = ["TRIM_STATES", "TrimPoint", "trim"]
 
@@ -39,8 +43,8 @@ class TrimPoint:
     ----------
     formulation, vehicle : str
         Where it came from.
-    x : (12,) array
-        Full state (position zero, heading zero).
+    x : (nx,) array
+        Full state of the model (position zero, canopy heading zero).
     u : (2,) array
         ``[delta_s, delta_a]``.
     airspeed : float
@@ -56,7 +60,7 @@ class TrimPoint:
     turn_rate : float
         Heading rate ``psi_dot``, rad/s (positive turns right).
     residual : float
-        Max-abs of the eight trimmed derivatives at the solution.
+        Max-abs of the trimmed derivatives at the solution (eight for 12-state models).
     iterations : int
         Newton iterations taken (all continuation steps together).
     """
@@ -180,7 +184,9 @@ def trim(
     Parameters
     ----------
     model : ParafoilModel
-        Any formulation.
+        Any formulation; ``ninedof`` goes to
+        :func:`~mpc_parafoil.dynamics.ninedof.trim_ninedof` (Newton from the mapped ``rigid6``
+        trim, or from ``guess``; ``max_iter`` and ``continuation_steps`` do not apply).
     delta_s : float
         Symmetric brake in [0, 1].
     delta_a : float
@@ -207,6 +213,8 @@ def trim(
     for name, val, a, b in (("delta_s", delta_s, lo[0], hi[0]), ("delta_a", delta_a, lo[1], hi[1])):
         if not (np.isfinite(val) and a <= val <= b):
             raise TrimError(f"{name}: expected a value in [{a}, {b}], got {val}")
+    if model.formulation in TWO_BODY_FORMULATIONS:
+        return _trim_two_body(model, delta_s, delta_a, tol, guess)
     f = _residual_function(model)
     total_it = 0
     if guess is not None:
@@ -261,3 +269,20 @@ def trim(
         residual=norm,
         iterations=total_it,
     )
+
+
+def _trim_two_body(
+    model: ParafoilModel, delta_s: float, delta_a: float, tol: float, guess: TrimPoint | None
+) -> TrimPoint:
+    """:func:`trim` of ``ninedof``; a guess that does not converge falls back to the default."""
+    from mpc_parafoil.dynamics.ninedof import trim_ninedof
+
+    if guess is not None:
+        if guess.formulation != model.formulation or guess.x.size != model.nx:
+            raise TrimError(f"guess: expected a trim of {model.formulation} ({model.nx} states), "
+                            f"got one of {guess.formulation} ({guess.x.size} states)")
+        try:
+            return trim_ninedof(model, delta_s, delta_a, tol=tol, guess=guess.x)
+        except TrimError:
+            pass  # start again from the mapped rigid6 trim
+    return trim_ninedof(model, delta_s, delta_a, tol=tol)

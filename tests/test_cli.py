@@ -84,7 +84,7 @@ ERROR_CASES = [
     pytest.param([], r"required: COMMAND", id="no-command"),
     pytest.param(["fly"], r"invalid choice: 'fly'", id="unknown-command"),
     pytest.param(["simulate", "--bogus"], r"unrecognized arguments: --bogus", id="unknown-option"),
-    pytest.param(["trim", "--formulation", "ninedof"], r"invalid choice: 'ninedof'",
+    pytest.param(["trim", "--formulation", "rigid9"], r"invalid choice: 'rigid9'",
                  id="bad-formulation"),
     pytest.param(["simulate", "--method", "euler"], r"invalid choice: 'euler'", id="bad-method"),
     pytest.param(["simulate", "--wind", "1", "2"], r"--wind: expected 3 arguments",

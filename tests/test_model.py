@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import ModelError, build_model
-from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES, ParafoilModel
+from mpc_parafoil.model import FORMULATIONS, INPUT_NAMES, STATE_NAMES, ParafoilModel
 
 
 def test_functions_have_named_ports(rigid6: ParafoilModel, seed6: ParafoilModel) -> None:
@@ -22,7 +22,9 @@ def test_functions_have_named_ports(rigid6: ParafoilModel, seed6: ParafoilModel)
 
 
 def test_unknown_formulation_is_a_model_error(warg) -> None:
-    with pytest.raises(ModelError, match=r"formulation: expected one of \['rigid6', 'seed6'\]"):
+    assert FORMULATIONS == ("rigid6", "seed6", "ninedof")
+    with pytest.raises(ModelError, match=r"formulation: expected one of \['rigid6', 'seed6'\] "
+                                         r"or the two-body 'ninedof', got 'ninedof-typo'"):
         build_model(warg, "ninedof-typo")
 
 
