@@ -22,6 +22,9 @@ Subcommands
 ``codegen``
     C99 library of the linear MPC or the NMPC for an onboard computer, optionally built and
     checked against Python (:mod:`mpc_parafoil.codegen`).
+``study``
+    ``run`` a TOML study of seeded drops (resumable, process pool or Dask) and ``replay`` one
+    of its drops (:mod:`mpc_parafoil.montecarlo`).
 
 This module only parses arguments and prints; the work is done by
 :func:`~mpc_parafoil.simulate.simulate`, :func:`~mpc_parafoil.trim.trim`,
@@ -60,6 +63,7 @@ from mpc_parafoil.guidance.planner import (
     WindowTarget,
 )
 from mpc_parafoil.model import FORMULATIONS
+from mpc_parafoil.montecarlo import command as study_command
 from mpc_parafoil.vehicle import DEFAULT_VEHICLE
 
 __all__ = ["EXIT_ERROR", "EXIT_OK", "PROG", "build_parser", "main"]
@@ -374,6 +378,7 @@ def build_parser() -> argparse.ArgumentParser:
     veh.set_defaults(handler=commands.cmd_vehicles)
 
     codegen_command.add_parser(sub)
+    study_command.add_parser(sub)
     return parser
 
 

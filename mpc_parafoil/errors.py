@@ -45,3 +45,7 @@ class WindError(MpcParafoilError, ValueError):
 
 class SensorError(MpcParafoilError, ValueError):
     """A sensor or navigation setting is malformed."""
+
+
+class StudyError(MpcParafoilError, ValueError):
+    """A study definition (TOML) is malformed, or a study's output folder does not match it."""
