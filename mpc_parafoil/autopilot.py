@@ -302,11 +302,12 @@ class PolePlacementAutopilot:
         except GuidanceError as exc:
             return _hold(np.array([self._last_brake, 0.0]), str(exc))
         # the commanded ground glide ratio, through the air: scale by airspeed over groundspeed
-        if cmd.ground_speed > 0.1 and math.isfinite(cmd.glide_ratio):
-            g_air = cmd.glide_ratio * self.horizontal_airspeed / cmd.ground_speed
-        else:
-            raise GuidanceError(f"lookahead: expected a positive ground speed, got "
+        # (an aim point not below the vehicle asks for an infinite glide ratio: the flattest
+        # glide of the polar, by the clipping in alpha_reference)
+        if not cmd.ground_speed > 0.1:
+            raise GuidanceError(f"lookahead: expected a ground speed above 0.1 m/s, got "
                                 f"{cmd.ground_speed}")
+        g_air = cmd.glide_ratio * self.horizontal_airspeed / cmd.ground_speed
         alpha_ref = self.alpha_reference(g_air)
         res: StepResult = self.pp.step(estimate.x, alpha_ref, cmd.heading, wind=estimate.wind)
         self._last_brake = float(res.u[0])

@@ -107,3 +107,22 @@ def test_replanning_in_flight_is_counted_and_rate_limited() -> None:
     assert on.metrics["replan_count"] <= on.metrics["flight_time_s"] / interval + 1
     replans = on.log.references["replans"]
     assert np.all(np.diff(replans) >= 0)
+
+
+def test_pole_placement_below_the_path_end_asks_for_the_flattest_glide(
+        rigid6: ParafoilModel) -> None:
+    """An aim point that is not below the vehicle (glide ratio infinite) is no error: the
+    alpha reference is the polar's flattest glide."""
+    from mpc_parafoil.navigation import Estimate
+
+    path, x0, _ = _straight_drop(rigid6, h0=20.0)
+    ap = PolePlacementAutopilot(rigid6, path)
+    x = x0.copy()
+    x[0], x[1], x[2] = 20.0 * trim(rigid6, 0.5).glide_ratio - 5.0, 0.0, -1.0  # below the end
+    est = Estimate(t=0.0, x=x, wind=np.zeros(3), gyro_bias=np.zeros(3),
+                   covariance=np.eye(17))
+    out = ap.step(0.0, est)
+    assert np.all(np.isfinite(out.command))
+    assert out.lateral.fallback.value == "none"
+    np.testing.assert_allclose(out.references["alpha_ref"], ap.alpha_reference(np.inf))
+    np.testing.assert_allclose(ap.alpha_reference(np.inf), ap.alpha_reference(1e9))
