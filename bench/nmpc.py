@@ -57,7 +57,10 @@ QUICK = Config(repeats=1, steps=12, ipopt_steps=2, horizons=(10, 20))
 
 
 def _reference(tp: Any, t0: float, N: int, x_alt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (3, N) and headings (N) at ``t0 + dt k``: straight 5 s, then a 3 deg/s turn."""
+    """Positions (3, N) and courses over ground (N) at ``t0 + dt k``: a straight 5 s glide,
+    then a 3 deg/s turn (of the heading), drifting with the wind; the course is the direction
+    of the reference's own ground velocity, so the two references agree (the NMPC's default
+    ``heading_error="course"``)."""
     t = t0 + DT * np.arange(1, N + 1)
     V = tp.horizontal_speed
     psi = TURN_RATE * np.clip(t - 5.0, 0.0, None)
@@ -66,7 +69,8 @@ def _reference(tp: Any, t0: float, N: int, x_alt: float) -> tuple[np.ndarray, np
     tt = np.clip(t - 5.0, 0.0, None)
     pn = straight + R * np.sin(TURN_RATE * tt)
     pe = R * (1.0 - np.cos(TURN_RATE * tt))
-    return np.vstack([pn + WIND[0] * t, pe + WIND[1] * t, x_alt - tp.sink_rate * t]), psi
+    course = np.arctan2(V * np.sin(psi) + WIND[1], V * np.cos(psi) + WIND[0])
+    return np.vstack([pn + WIND[0] * t, pe + WIND[1] * t, x_alt - tp.sink_rate * t]), course
 
 
 def _ms(v: list[float]) -> dict[str, float]:
