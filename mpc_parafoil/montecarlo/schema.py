@@ -33,6 +33,7 @@ from mpc_parafoil.vehicle import available_vehicles, load_vehicle
 
 __all__ = [
     "DERIVED_KEYS",
+    "PLANTS",
     "Axis",
     "ControllerSpec",
     "SimulateCase",
@@ -51,6 +52,12 @@ DERIVED_KEYS: dict[str, str] = {
     "lmpc.heading_effort_ratio": "q_heading / r_input of the MPC (sets q_heading)",
 }
 """Keys of ``[scenario]``, ``[grid]`` and ``[sample]`` that are not fields themselves."""
+
+Plant = Literal["rigid6", "ninedof"]
+PLANTS: tuple[str, ...] = get_args(Plant)
+"""Values of the ``plant`` key: the model flown as the truth against the ``rigid6``-designed
+autopilot (``[scenario]`` or ``[grid]``, default ``"rigid6"``)."""
+
 
 def settings_field(kind: str) -> tuple[str, type] | None:
     """The :class:`DropScenario` field and settings class of a controller kind.
@@ -175,7 +182,8 @@ class Axis:
     ----------
     key : str
         A :class:`DropScenario` field, ``planner.<field>``, ``<kind>.<field>`` of a controller
-        settings class, or one of :data:`DERIVED_KEYS`.
+        settings class, one of :data:`DERIVED_KEYS`, or ``plant`` (``[grid]`` only, one of
+        :data:`PLANTS`).
     values : tuple
         The values of a ``[grid]`` axis, or the choices of a ``[sample]`` axis.
     uniform : (2,) tuple of float or None
@@ -235,7 +243,7 @@ class Study:
     n : int
         Drops per controller and cell (``simulate``: unused, the flights are deterministic).
     scenario : tuple of (str, value) pairs
-        Fixed :class:`DropScenario` fields (and derived keys), as read.
+        Fixed :class:`DropScenario` fields (and derived keys and ``plant``), as read.
     controllers : tuple of ControllerSpec
         ``drops``: the controllers, in file order.
     grid, sample : tuple of Axis
@@ -326,6 +334,11 @@ def _key_hint(key: str, kinds: set[str], path: Path, section: str) -> Any:
     """The type of a settable key, or :class:`StudyError` listing the allowed keys."""
     if key in DERIVED_KEYS:
         return float
+    if key == "plant":
+        if section == "sample":
+            raise StudyError(f"{path}: [sample] plant: expected it in [scenario] or [grid] "
+                             f"(every plant flies the same seeds), got it in [sample]")
+        return Plant
     hints = _hints(DropScenario)
     if "." in key:
         block, _, name = key.partition(".")
@@ -344,8 +357,8 @@ def _key_hint(key: str, kinds: set[str], path: Path, section: str) -> Any:
         return cls_hints[name]
     allowed = [k for k in hints if k not in _SCENARIO_BLOCKS and k not in _SCENARIO_EXCLUDED]
     if key not in allowed:
-        raise StudyError(f"{path}: [{section}] unknown key {key!r}: expected one of "
-                         f"{sorted(allowed + [k for k in DERIVED_KEYS if '.' not in k])} "
+        known = sorted([*allowed, *(k for k in DERIVED_KEYS if "." not in k), "plant"])
+        raise StudyError(f"{path}: [{section}] unknown key {key!r}: expected one of {known} "
                          f"or <prefix>.<field>")
     return hints[key]
 

@@ -8,11 +8,11 @@ controllers, then replicates::
 Each drop's randomness comes from ``numpy.random.SeedSequence(master_seed, spawn_key=(world,
 replicate))``, where ``world`` numbers the combination of the grid axes that change the world
 (scenario fields) and leaves out those that change only the autopilot (``planner.*`` and
-controller settings) and the controller itself. So every controller and every tuning point
-flies the same release dispersion, turbulence and sensor noise in the same replicate (common
-random numbers: paired comparisons), and a drop can be re-flown alone from its index. From that
-sequence's generator, the drop's scenario seed is drawn first, then the ``[sample]`` axes in file
-order.
+controller settings), the controller itself, and the ``plant`` (the model flown as the truth).
+So every controller, every tuning point and every plant flies the same release dispersion,
+turbulence and sensor noise in the same replicate (common random numbers: paired comparisons),
+and a drop can be re-flown alone from its index. From that sequence's generator, the drop's
+scenario seed is drawn first, then the ``[sample]`` axes in file order.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import numpy as np
 
 from mpc_parafoil.drop import DropResult, DropScenario, run_drop
 from mpc_parafoil.errors import GuidanceError, MpcParafoilError, StudyError
-from mpc_parafoil.montecarlo.schema import ControllerSpec, Study, settings_field
+from mpc_parafoil.montecarlo.schema import PLANTS, ControllerSpec, Study, settings_field
 
 __all__ = [
     "METRIC_COLUMNS",
@@ -80,6 +80,9 @@ class DropTask:
         What to fly (``drops`` studies).
     simulate : tuple of (str, value) pairs
         ``simulate`` studies: vehicle, formulation, release, duration and input schedule.
+    plant : {"rigid6", "ninedof"}
+        ``drops`` studies: the formulation of the scenario's vehicle flown as the truth against
+        the ``rigid6``-designed planner, autopilot and estimator.
     """
 
     index: int
@@ -91,10 +94,21 @@ class DropTask:
     values: tuple[tuple[str, Any], ...] = ()
     scenario: DropScenario | None = None
     simulate: tuple[tuple[str, Any], ...] = ()
+    plant: str = "rigid6"
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise StudyError(f"DropTask.plant: expected one of {list(PLANTS)}, "
+                             f"got {self.plant!r}")
 
 
 def _is_setting(key: str) -> bool:
     return "." in key
+
+
+def _changes_world(key: str) -> bool:
+    """Whether a grid axis changes the drawn world (and so the seeds); ``plant`` does not."""
+    return not _is_setting(key) and key != "plant"
 
 
 def cell_values(study: Study, cell: int) -> dict[str, Any]:
@@ -132,7 +146,7 @@ def _world_cell(study: Study, cell: int) -> int:
     digits.reverse()
     world = 0
     for axis, size, k in zip(study.grid, sizes, digits, strict=True):
-        if not _is_setting(axis.key):
+        if _changes_world(axis.key):
             world = world * size + k
     return world
 
@@ -173,7 +187,7 @@ def build_scenario(study: Study, controller: ControllerSpec, values: dict[str, A
     controller : ControllerSpec
         Whose settings to apply (``<kind>.*`` keys of other kinds are ignored).
     values : dict
-        Grid and sample values.
+        Grid and sample values (``plant`` is not a scenario field: it is ignored here).
     seed : int
         The drop's seed.
 
@@ -188,7 +202,7 @@ def build_scenario(study: Study, controller: ControllerSpec, values: dict[str, A
     """
     merged = {**dict(study.scenario), **values}
     fields: dict[str, Any] = {k: v for k, v in merged.items()
-                              if not _is_setting(k) and k != "wind_from_rel_deg"}
+                              if not _is_setting(k) and k not in ("wind_from_rel_deg", "plant")}
     planner = {k[len("planner."):]: v for k, v in merged.items() if k.startswith("planner.")}
     if planner:
         fields["planner"] = replace(DropScenario().planner, **planner)
@@ -246,6 +260,7 @@ def study_tasks(study: Study) -> list[DropTask]:
         return tasks
     for cell in range(study.n_cells):
         grid = cell_values(study, cell)
+        plant = {**dict(study.scenario), **grid}.get("plant", "rigid6")
         for controller in study.controllers:
             for rep in range(study.n):
                 seed, drawn = _draw(study, cell, rep)
@@ -253,7 +268,7 @@ def study_tasks(study: Study) -> list[DropTask]:
                 tasks.append(DropTask(
                     index=len(tasks), cell=cell, label=controller.label, kind=controller.kind,
                     replicate=rep, seed=seed, values=tuple(values.items()),
-                    scenario=build_scenario(study, controller, values, seed)))
+                    scenario=build_scenario(study, controller, values, seed), plant=plant))
     return tasks
 
 
@@ -301,6 +316,7 @@ def input_columns(study: Study) -> list[str]:
         return ["case", *_SIM_INPUTS]
     kinds = sorted({c.kind for c in study.controllers})
     names = list(_scenario_inputs(DropScenario(), kinds))
+    names.insert(names.index("vehicle") + 1 if "vehicle" in names else 0, "plant")
     extra = [a.key for a in (*study.grid, *study.sample) if a.key not in names]
     return names + extra
 
@@ -311,7 +327,8 @@ def task_inputs(task: DropTask, study_kinds: list[str]) -> dict[str, Any]:
         sim = dict(task.simulate)
         sim["inputs"] = ";".join(" ".join(str(v) for v in row) for row in sim["inputs"])
         return {**dict(task.values), **sim}
-    return {**_scenario_inputs(task.scenario, study_kinds), **dict(task.values)}
+    inputs = _scenario_inputs(task.scenario, study_kinds)
+    return {**inputs, "plant": task.plant, **dict(task.values)}
 
 
 # ---------------------------------------------------------------------------- worker
@@ -325,6 +342,16 @@ def _vehicle_model(vehicle: str) -> tuple[Any, Any]:
 
     model = build_model(load_vehicle(vehicle), "rigid6")
     return model, GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
+
+
+@functools.lru_cache(maxsize=8)
+def _plant_model(vehicle: str, plant: str) -> Any:
+    """The model of a vehicle flown as the truth (a ``plant`` other than ``rigid6``), built
+    once per worker process."""
+    from mpc_parafoil.model import build_model
+    from mpc_parafoil.vehicle import load_vehicle
+
+    return build_model(load_vehicle(vehicle), plant)
 
 
 def _ground_offsets(result: DropResult) -> dict[str, float]:
@@ -359,11 +386,12 @@ def fly_drop(task: DropTask) -> tuple[dict[str, Any], DropResult | None]:
         raise StudyError(f"drop {task.index}: expected a drop task, got a simulate task")
     t0 = time.perf_counter()
     model, envelope = _vehicle_model(task.scenario.vehicle)
+    plant = None if task.plant == "rigid6" else _plant_model(task.scenario.vehicle, task.plant)
     status, error, result = "ok", "", None
     metrics: dict[str, Any] = {}
     try:
         result = run_drop(task.scenario, task.kind, model=model,  # type: ignore[arg-type]
-                          envelope=envelope)
+                          envelope=envelope, plant=plant)
         metrics = {**result.metrics, **_ground_offsets(result)}
     except GuidanceError as exc:
         status, error = "guidance_error", f"{type(exc).__name__}: {exc}"
@@ -384,7 +412,7 @@ def _fly_simulate(task: DropTask) -> tuple[dict[str, Any], Any]:
     t0 = time.perf_counter()
     sim = dict(task.simulate)
     model = build_model(load_vehicle(sim["vehicle"]), sim["formulation"])
-    x0 = release_state(altitude=sim["altitude"], u=sim["u0"], w=sim["w0"])
+    x0 = model.from_rigid6(release_state(altitude=sim["altitude"], u=sim["u0"], w=sim["w0"]))
     schedule = ControlSchedule.steps(*sim["inputs"]) if sim["inputs"] else (0.0, 0.0)
     traj = simulate(model, x0, controls=schedule, t_final=sim["duration"], dt=sim["dt"])
     summary = traj.summary()
