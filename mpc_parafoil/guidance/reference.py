@@ -53,6 +53,7 @@ heading); positions ``[N, E, U]`` m; times s.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -64,9 +65,13 @@ from mpc_parafoil.guidance.lookahead import (
     LookaheadSettings,
     PathGeometry,
     VehicleInput,
+    _hypot_above,
+    _Segments,
     check_airspeed,
     fly_track,
+    path_geometry,
     vehicle_input,
+    wind_triangle_xy,
     wrap_near,
 )
 from mpc_parafoil.guidance.path import PathDatabase
@@ -223,15 +228,26 @@ def _along_window(geo: PathGeometry, settings: LookaheadSettings) -> float:
     return settings.locate_altitude_window * max(geo.max_glide_ratio, 1.0)
 
 
+def _ground_speed(track: float, wind: Array, wn: float, we: float, airspeed: float,
+                  where: str) -> float:
+    """Wind-triangle ground speed along ``track`` (:func:`fly_track`'s, and its errors)."""
+    out = wind_triangle_xy(track, wn, we, airspeed)
+    if out is None:
+        out = fly_track(track, wind, airspeed, where)
+    return out[1]
+
+
 def _advance_along(geo: PathGeometry, s: float, dt: float, wind: Array, airspeed: float,
                    where: str) -> float:
     """Distance along the path after ``dt`` s at the wind-triangle ground speed of each
     segment, joints crossed exactly; held at the path's end."""
-    cum, total = geo.cumulative, geo.length
+    seg = geo._s
+    cum, total = seg.cum, seg.total
+    wn, we = float(wind[0]), float(wind[1])
     remaining = dt
     while remaining > 1e-12 and s < total - 1e-9:
-        _, vg = fly_track(geo.track_at_along(s), wind, airspeed, where)
-        joint = float(cum[np.searchsorted(cum, s + 1e-9, side="right")])
+        vg = _ground_speed(seg.track(s), wind, wn, we, airspeed, where)
+        joint = cum[bisect_right(cum, s + 1e-9)]
         to_joint = joint - s
         if vg * remaining <= to_joint:
             return min(s + vg * remaining, total)
@@ -242,10 +258,12 @@ def _advance_along(geo: PathGeometry, s: float, dt: float, wind: Array, airspeed
 
 def _time_to_end(geo: PathGeometry, s: float, wind: Array, airspeed: float) -> float:
     """Time from ``s`` to the path's end at the wind-triangle ground speed of each segment, s."""
-    cum, t = geo.cumulative, 0.0
-    while s < geo.length - 1e-9:
-        _, vg = fly_track(geo.track_at_along(s), wind, airspeed, "position reference")
-        joint = float(cum[np.searchsorted(cum, s + 1e-9, side="right")])
+    seg = geo._s
+    cum, t = seg.cum, 0.0
+    wn, we = float(wind[0]), float(wind[1])
+    while s < seg.total - 1e-9:
+        vg = _ground_speed(seg.track(s), wind, wn, we, airspeed, "position reference")
+        joint = cum[bisect_right(cum, s + 1e-9)]
         t += (joint - s) / vg
         s = joint
     return t
@@ -265,36 +283,40 @@ def smoothed_track(geo: PathGeometry, along: float, half_width: float) -> float:
     half_width : float
         m.
     """
-    a = geo.point_at_along(max(along - half_width, 0.0))[:2]
-    b = geo.point_at_along(min(along + half_width, geo.length))[:2]
-    d = b - a
-    if float(np.hypot(*d)) <= 1e-9:
-        return geo.track_at_along(along)
-    return math.atan2(d[1], d[0])
+    return _smoothed_track(geo._s, float(along), float(half_width))
 
 
-def _los_track(geo: PathGeometry, p: Array, s_lo: float, s_hi: float,
-               settings: LookaheadSettings, extend: bool = False
-               ) -> tuple[float, float, float]:
-    """Line-of-sight track ``chi_path - atan(e / L)`` at ``p``; past the path's end the track
-    to the end point or (``extend``) the same law on the last segment's line extended;
-    (track, along, cross)."""
-    here = geo.locate_near(np.array([p[0], p[1], 0.0]), s_lo, s_hi)
-    if here.along >= geo.length - 1e-9 and not extend:
-        d = here.point[:2] - p
-        if float(np.hypot(*d)) > 1e-9:
-            return math.atan2(d[1], d[0]), here.along, here.cross
-    elif here.along >= geo.length - 1e-9:
-        chi_end = geo.track_at_along(geo.length)
-        d = p - geo.point_at_along(geo.length)[:2]
-        past = math.cos(chi_end) * d[0] + math.sin(chi_end) * d[1]
+def _smoothed_track(seg: _Segments, along: float, half_width: float) -> float:
+    an, ae = seg.xy(max(along - half_width, 0.0))
+    bn, be = seg.xy(min(along + half_width, seg.total))
+    dn, de = bn - an, be - ae
+    if not _hypot_above(dn, de, 1e-9):
+        return seg.track(along)
+    return math.atan2(de, dn)
+
+
+def _los_track(seg: _Segments, pn: float, pe: float, s_lo: float, s_hi: float, k_a: float,
+               l_min: float, extend: bool = False) -> tuple[float, float, float]:
+    """Line-of-sight track ``chi_path - atan(e / L)`` at ``[pn, pe]``; past the path's end the
+    track to the end point or (``extend``) the same law on the last segment's line extended;
+    (track, along, cross). ``k_a`` and ``l_min`` are the lookahead settings."""
+    _, _, along, cross, qn, qe = seg.locate(pn, pe, s_lo, s_hi)
+    total = seg.total
+    if along >= total - 1e-9 and not extend:
+        dn, de = qn - pn, qe - pe
+        if _hypot_above(dn, de, 1e-9):
+            return math.atan2(de, dn), along, cross
+    elif along >= total - 1e-9:
+        chi_end = seg.end_track
+        dn, de = pn - seg.end_xy[0], pe - seg.end_xy[1]
+        past = math.cos(chi_end) * dn + math.sin(chi_end) * de
         if past > 1e-9:
-            cross = -math.sin(chi_end) * d[0] + math.cos(chi_end) * d[1]
-            dist = geo.lookahead_distance(geo.length, settings)
-            return chi_end - math.atan2(cross, dist), geo.length + past, cross
-    dist = geo.lookahead_distance(here.along, settings)
-    chi_path = smoothed_track(geo, here.along, 0.5 * dist)
-    return chi_path - math.atan2(here.cross, dist), here.along, here.cross
+            cross = -math.sin(chi_end) * dn + math.cos(chi_end) * de
+            dist = seg.lookahead(total, k_a, l_min)
+            return chi_end - math.atan2(cross, dist), total + past, cross
+    dist = seg.lookahead(along, k_a, l_min)
+    chi_path = _smoothed_track(seg, along, 0.5 * dist)
+    return chi_path - math.atan2(cross, dist), along, cross
 
 
 def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n: int,
@@ -302,45 +324,60 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
              extend: bool = False) -> tuple[Array, ...]:
     """Roll the line-of-sight law forward; with ``max_turn_rate`` the rolled-out heading turns
     towards the law's heading at most that fast (rad/s) and the position follows the heading."""
+    seg = geo._s
+    k_a, l_min = settings.lookahead_altitude, settings.min_lookahead_distance
     window = _along_window(geo, settings)
-    p = veh.position[:2].astype(float).copy()
-    w = veh.wind[:2]
+    pn, pe = veh.position[:2].astype(float).tolist()
+    wn, we = veh.wind[:2].tolist()
     s_prev = s0
     h = dt / PURSUIT_SUBSTEPS
     where = "heading reference (pursuit)"
-    chi, s_prev, _c = _los_track(geo, p, s_prev - window, s_prev + window, settings,
-                                    extend)
-    psi = wrap_near(fly_track(chi, veh.wind, airspeed, where)[0], veh.heading)
+
+    def heading_for(chi: float) -> float:
+        out = wind_triangle_xy(chi, wn, we, airspeed)
+        if out is None:
+            out = fly_track(chi, veh.wind, airspeed, where)
+        return out[0]
+
+    chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + window, k_a, l_min,
+                                 extend)
+    psi = wrap_near(heading_for(chi), veh.heading)
     if max_turn_rate is not None and veh.heading is not None:
         psi = veh.heading
-    headings, tracks, speeds, pos, alongs, crosses = ([] for _ in range(6))
+    limit = None if max_turn_rate is None else (-max_turn_rate * h, max_turn_rate * h)
+    headings, tracks, v_n, v_e, pos, alongs, crosses = ([] for _ in range(7))
     for _ in range(n):
         for _ in range(PURSUIT_SUBSTEPS):
-            chi, s_prev, _c = _los_track(geo, p, s_prev - window, s_prev + window, settings,
-                                    extend)
-            want = wrap_near(fly_track(chi, veh.wind, airspeed, where)[0], psi)
-            if max_turn_rate is None:
+            chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + window, k_a,
+                                         l_min, extend)
+            want = wrap_near(heading_for(chi), psi)
+            if limit is None:
                 psi = want
-                p = p + h * (airspeed * np.array([math.cos(psi), math.sin(psi)]) + w)
+                pn = pn + h * (airspeed * math.cos(psi) + wn)
+                pe = pe + h * (airspeed * math.sin(psi) + we)
             else:  # turn at the limited rate, heading at the midpoint for the position
-                step = float(np.clip(want - psi, -max_turn_rate * h, max_turn_rate * h))
+                step = min(max(want - psi, limit[0]), limit[1])
                 mid = psi + 0.5 * step
-                p = p + h * (airspeed * np.array([math.cos(mid), math.sin(mid)]) + w)
+                pn = pn + h * (airspeed * math.cos(mid) + wn)
+                pe = pe + h * (airspeed * math.sin(mid) + we)
                 psi += step
-        chi, s_prev, cross = _los_track(geo, p, s_prev - window, s_prev + window, settings,
-                                    extend)
-        want = wrap_near(fly_track(chi, veh.wind, airspeed, where)[0], psi)
-        if max_turn_rate is None:
+        chi, s_prev, cross = _los_track(seg, pn, pe, s_prev - window, s_prev + window, k_a,
+                                        l_min, extend)
+        want = wrap_near(heading_for(chi), psi)
+        if limit is None:
             psi = want
-        v = airspeed * np.array([math.cos(psi), math.sin(psi)]) + w
+        vn, ve = airspeed * math.cos(psi) + wn, airspeed * math.sin(psi) + we
         headings.append(psi)
-        tracks.append(math.atan2(v[1], v[0]))
-        speeds.append(float(np.hypot(*v)))
-        pos.append(p.copy())
+        tracks.append(math.atan2(ve, vn))
+        v_n.append(vn)
+        v_e.append(ve)
+        pos.append((pn, pe))
         alongs.append(s_prev)
         crosses.append(cross)
-    return tuple(np.array(v, dtype=float) for v in (headings, tracks, speeds, pos, alongs,
-                                                   crosses))
+    speeds = np.hypot(np.array(v_n, dtype=float), np.array(v_e, dtype=float))
+    return (np.array(headings, dtype=float), np.array(tracks, dtype=float), speeds,
+            np.array(pos, dtype=float), np.array(alongs, dtype=float),
+            np.array(crosses, dtype=float))
 
 
 # ---------------------------------------------------------------------- Lagrange
@@ -425,12 +462,12 @@ def _wrap_pi(a: Array) -> Array:
 
 
 def _unwrap_from(angles: Array, start: float | None) -> Array:
-    out = np.empty_like(angles)
+    out: list[float] = []
     ref = start
-    for k, a in enumerate(angles):
-        out[k] = wrap_near(float(a), ref)
-        ref = float(out[k])
-    return out
+    for a in np.asarray(angles, dtype=float).tolist():
+        ref = wrap_near(a, ref)
+        out.append(ref)
+    return np.array(out, dtype=float)
 
 
 # ---------------------------------------------------------------------- public
@@ -515,8 +552,9 @@ def heading_reference(
         raise GuidanceError(f"beyond_end: expected 'hold' with method={method!r} (the "
                             f"extension applies to method='pursuit'), got 'extend'")
     veh = vehicle_input(estimate, wind)
-    geo = PathGeometry(path)
-    s0 = geo.locate_by_altitude(veh.position, settings.locate_altitude_window).along
+    geo = path_geometry(path)
+    pn, pe, pu = veh.position.tolist()
+    s0 = geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window).along
     if method == "pursuit":
         psi, chi, vg, pos, along, cross = _pursuit(geo, veh, airspeed, dt, n, settings, s0,
                                                    max_turn_rate, beyond_end == "extend")
@@ -596,31 +634,38 @@ def position_reference(
     if beyond_end not in ("hold", "extend"):
         raise GuidanceError(f"beyond_end: expected 'hold' or 'extend', got {beyond_end!r}")
     veh = vehicle_input(estimate, wind)
-    geo = PathGeometry(path)
-    s = geo.locate_by_altitude(veh.position, settings.locate_altitude_window).along
-    total = geo.length
-    chi_end = geo.track_at_along(total)
+    geo = path_geometry(path)
+    seg = geo._s
+    pn, pe, pu = veh.position.tolist()
+    s = seg.by_altitude(pn, pe, pu, settings.locate_altitude_window).along
+    total = seg.total
+    chi_end = seg.end_track
     last = path.waypoints[-1] - path.waypoints[-2]
-    end_dir = np.array([math.cos(chi_end), math.sin(chi_end),
-                        last[2] / max(float(np.hypot(last[0], last[1])), 1e-9)])
-    vg_end = fly_track(chi_end, veh.wind, airspeed, "position reference")[1]
+    end_dir = (math.cos(chi_end), math.sin(chi_end),
+               float(last[2] / max(float(np.hypot(last[0], last[1])), 1e-9)))
+    wn, we = float(veh.wind[0]), float(veh.wind[1])
+    where = "position reference"
+    vg_end = _ground_speed(chi_end, veh.wind, wn, we, airspeed, where)
     positions, alongs, tracks, speeds = [], [], [], []
     for _ in range(n):
         if beyond_end == "extend" and s >= total - 1e-9:
             s += vg_end * dt
         else:
-            s_new = _advance_along(geo, s, dt, veh.wind, airspeed, "position reference")
+            s_new = _advance_along(geo, s, dt, veh.wind, airspeed, where)
             if beyond_end == "extend" and s_new >= total - 1e-9:
                 # the time left of the step after reaching the end, flown on the final track
                 t_left = dt - _time_to_end(geo, s, veh.wind, airspeed)
                 s_new = total + vg_end * max(t_left, 0.0)
             s = s_new
-        point = geo.point_at_along(min(s, total)) + end_dir * max(s - total, 0.0)
-        chi = geo.track_at_along(min(s, total))
-        positions.append(point)
+        on = min(s, total)
+        qn, qe, qu = seg.point(on)
+        beyond = max(s - total, 0.0)
+        positions.append((qn + end_dir[0] * beyond, qe + end_dir[1] * beyond,
+                          qu + end_dir[2] * beyond))
+        chi = seg.track(on)
         alongs.append(s)
         tracks.append(chi)
-        speeds.append(fly_track(chi, veh.wind, airspeed, "position reference")[1])
+        speeds.append(_ground_speed(chi, veh.wind, wn, we, airspeed, where))
     pos = np.array(positions, dtype=float)
     times = veh.t + dt * np.arange(1, n + 1, dtype=float)
     predicted = veh.position[2] - (sink_rate - veh.wind[2]) * (times - veh.t)
