@@ -205,13 +205,21 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"qp_max_iter": 0}, r"NMPCSettings\.qp_max_iter: expected"),
     ({"compile": 1}, r"NMPCSettings\.compile: expected a bool"),
     ({"terminal_weight": True}, r"NMPCSettings\.terminal_weight: expected"),
+    ({"qp_polish": 1}, r"NMPCSettings\.qp_polish: expected a bool or None"),
+    ({"heading_error": "track"}, r"NMPCSettings\.heading_error: expected 'course' or"),
 ], ids=["dt_zero", "dt_nan", "horizon_zero", "horizon_float", "substeps_unstable",
         "substeps_negative", "q_heading_negative", "r_ds_zero", "no_da_weight", "da_max",
         "ds_box", "rate_da", "phi_max", "slack_l2", "design_brake", "solver", "max_iter",
-        "time_limit", "kkt_tol", "qp_max_iter", "compile", "bool_weight"])
+        "time_limit", "kkt_tol", "qp_max_iter", "compile", "bool_weight", "qp_polish",
+        "heading_error"])
 def test_settings_validation(kwargs: dict, match: str) -> None:
     with pytest.raises(SolverError, match=match):
         NMPCSettings(**kwargs)
+
+
+def test_polishing_by_solver() -> None:
+    assert not NMPCSettings(solver="rti").polish and NMPCSettings(solver="sqp").polish
+    assert NMPCSettings(solver="rti", qp_polish=True).polish
 
 
 def test_auto_substeps() -> None:

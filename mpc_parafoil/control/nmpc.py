@@ -31,9 +31,9 @@ Jacobian is accumulated sub-step by sub-step), takes the Gauss-Newton Hessian ``
 solves the QP in the step ``d`` with OSQP (set up once with the fixed sparsity pattern; each
 iteration only updates ``P, q, A, l, u`` values and warm-starts). OSQP was chosen over
 ``qpsol("qrqp")`` because the QP is sparse and banded (about 300-700 variables) and OSQP's
-matrix-value update avoids rebuilding anything; polishing gives active-set accuracy. The whole
-linearization is one CasADi Function, compiled to C with :func:`mpc_parafoil.jit.native` when a
-compiler is available (``settings.compile``).
+matrix-value update avoids rebuilding anything; polishing (on for SQP) gives active-set
+accuracy. The whole linearization is one CasADi Function, compiled to C with
+:func:`mpc_parafoil.jit.native` when a compiler is available (``settings.compile``).
 
 * ``"rti"``: one iteration per call (real-time iteration) from the previous solution shifted by
   one step (the last state extended by one interval at the last input), except from a cold
@@ -148,6 +148,10 @@ class NMPCSettings:
         OSQP iteration budget per QP.
     qp_eps : float
         OSQP ``eps_abs = eps_rel``.
+    qp_polish : bool or None
+        OSQP solution polishing (one more factorization per QP, active-set accuracy); ``None``
+        (default): on for ``"sqp"``, off for ``"rti"`` (one inexact iteration per sample does
+        not need it, and the embedded OSQP of the generated C has none).
     compile : bool
         Compile the linearization with the system C compiler (falls back to CasADi's VM).
     """
@@ -182,6 +186,7 @@ class NMPCSettings:
     step_tol: float = 1e-9
     qp_max_iter: int = 4000
     qp_eps: float = 1e-8
+    qp_polish: bool | None = None
     compile: bool = True
 
     def __post_init__(self) -> None:
@@ -219,12 +224,20 @@ class NMPCSettings:
         if self.solver not in ("rti", "sqp", "ipopt"):
             raise SolverError(f"NMPCSettings.solver: expected 'rti', 'sqp' or 'ipopt', "
                               f"got {self.solver!r}")
+        if self.qp_polish is not None and not isinstance(self.qp_polish, bool):
+            raise SolverError(f"NMPCSettings.qp_polish: expected a bool or None, "
+                              f"got {self.qp_polish!r}")
         if not isinstance(self.compile, bool):
             raise SolverError(f"NMPCSettings.compile: expected a bool, got {self.compile!r}")
         h = self.dt / self.n_substeps
         if h > MAX_SUBSTEP:
             raise SolverError(f"NMPCSettings.substeps: expected dt / substeps <= {MAX_SUBSTEP} s "
                               f"(RK4 stability), got {h:.4g} s")
+
+    @property
+    def polish(self) -> bool:
+        """Whether OSQP polishes (``qp_polish``, or by the solver when ``None``)."""
+        return self.solver != "rti" if self.qp_polish is None else self.qp_polish
 
     @property
     def n_substeps(self) -> int:
@@ -451,7 +464,7 @@ class NonlinearMPC:
         try:
             self._qp.setup(P, np.zeros(self.nw), A, -np.ones(m), np.ones(m), verbose=False,
                            eps_abs=s.qp_eps, eps_rel=s.qp_eps, max_iter=s.qp_max_iter,
-                           polishing=True, warm_starting=True, adaptive_rho=True,
+                           polishing=s.polish, warm_starting=True, adaptive_rho=True,
                            time_limit=s.time_limit if s.time_limit > 0 else 1e10)
         except Exception as exc:  # OSQP raises its own exception types
             raise SolverError(f"OSQP setup: expected success, got {exc!r}") from exc
