@@ -47,6 +47,7 @@ from typing import NoReturn
 import numpy as np
 
 from mpc_parafoil import __version__, commands
+from mpc_parafoil._argtypes import count
 from mpc_parafoil.codegen import command as codegen_command
 from mpc_parafoil.commands import (
     EXIT_BROKEN_PIPE,
@@ -107,23 +108,6 @@ def _number(what: str, low: float | None = None, high: float | None = None,
         return value
 
     convert.__name__ = what  # argparse names the type in some messages
-    return convert
-
-
-def _count(what: str, low: int) -> Callable[[str], int]:
-    """An argparse ``type`` accepting an integer of at least ``low``."""
-
-    def convert(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected an integer ({what}), got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected {what} >= {low}, got {value}")
-        return value
-
-    convert.__name__ = what
     return convert
 
 
@@ -244,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="altitude shear of the mean wind (default none)")
     sim.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"),
                      default="none", help="MIL-F-8785C Dryden turbulence level (default none)")
-    sim.add_argument("--seed", type=_count("seed", 0), default=0, metavar="N",
+    sim.add_argument("--seed", type=count("seed", 0), default=0, metavar="N",
                      help="seed of the turbulence (default 0); the same seed gives the same "
                           "wind")
     sim.add_argument("--method", choices=("rk4", "cvodes"), default="rk4",
@@ -271,10 +255,10 @@ def build_parser() -> argparse.ArgumentParser:
                                      "continuation.",
                          allow_abbrev=False)  # --brake must not pass for --brake-steps
     _add_model_arguments(pol, inputs=False)
-    pol.add_argument("--brake-steps", type=_count("number of brake settings", 2), default=11,
+    pol.add_argument("--brake-steps", type=count("number of brake settings", 2), default=11,
                      metavar="N", help="symmetric brake settings, evenly over [0, 1] "
                                        "(default 11)")
-    pol.add_argument("--aileron-steps", type=_count("number of aileron settings", 2),
+    pol.add_argument("--aileron-steps", type=count("number of aileron settings", 2),
                      default=21, metavar="N",
                      help="asymmetric brake settings, evenly over [-1, 1] (default 21)")
     pol.add_argument("--turn-brake", type=_BRAKE, default=0.0, metavar="DS",
@@ -356,7 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
                      default="none", help="Dryden turbulence level (default none)")
     drp.add_argument("--sensors", choices=("perfect", "realistic"), default="perfect",
                      help="perfect navigation, or GPS/AHRS/baro with the EKF (default perfect)")
-    drp.add_argument("--seed", type=_count("seed", 0), default=0, metavar="N",
+    drp.add_argument("--seed", type=count("seed", 0), default=0, metavar="N",
                      help="seed of turbulence, sensor noise and release dispersion (default 0)")
     drp.add_argument("--dispersion", type=_number("dispersion in m", low=0.0), default=0.0,
                      metavar="M", help="release position dispersion, m 1-sigma (default 0)")

@@ -24,25 +24,13 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
+from mpc_parafoil._argtypes import count
 from mpc_parafoil.errors import MpcParafoilError
 
 __all__ = ["add_parser", "load_settings", "run"]
 
 PROG = "mpc-parafoil"
 CONTROLLERS = ("lmpc", "nmpc")
-
-
-def _positive_int(what: str, low: int) -> Any:
-    def convert(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer {what}, got {text!r}"
-                                             ) from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected {what} >= {low}, got {value}")
-        return value
-    return convert
 
 
 def add_parser(subparsers: Any) -> None:
@@ -70,9 +58,9 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--build", action="store_true", help="compile with make (gcc -O2)")
     p.add_argument("--check", action="store_true",
                    help="build, run the seeded rows through C and Python, print JSON")
-    p.add_argument("--steps", type=_positive_int("number of steps", 1), default=200,
+    p.add_argument("--steps", type=count("number of steps", 1), default=200,
                    metavar="N", help="rows of the check (default 200)")
-    p.add_argument("--seed", type=_positive_int("seed", 0), default=0, metavar="N",
+    p.add_argument("--seed", type=count("seed", 0), default=0, metavar="N",
                    help="seed of the check's rows (default 0)")
     p.add_argument("--no-valgrind", action="store_true",
                    help="skip valgrind memcheck in the check")

@@ -20,31 +20,17 @@ import json
 import os
 import shlex
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from mpc_parafoil._argtypes import count
 from mpc_parafoil.errors import MpcParafoilError, StudyError
 
 __all__ = ["add_parser", "main", "run"]
 
 PROG = "mpc-parafoil"
 EXIT_INTERRUPTED = 130
-
-
-def _count(what: str, low: int) -> Callable[[str], int]:
-    def convert(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected an integer ({what}), got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected {what} >= {low}, got {value}")
-        return value
-
-    convert.__name__ = what
-    return convert
 
 
 def add_parser(subparsers: Any) -> None:
@@ -68,9 +54,9 @@ def add_parser(subparsers: Any) -> None:
     run_p.add_argument("file", type=Path, metavar="STUDY.toml", help="study definition")
     run_p.add_argument("--out", type=Path, required=True, metavar="DIR",
                        help="output folder (one study per folder; re-running resumes)")
-    run_p.add_argument("--n", type=_count("drops per cell", 1), default=None, metavar="N",
+    run_p.add_argument("--n", type=count("drops per cell", 1), default=None, metavar="N",
                        help="drops per controller and cell instead of the file's n")
-    run_p.add_argument("--workers", type=_count("number of workers", 1),
+    run_p.add_argument("--workers", type=count("number of workers", 1),
                        default=os.cpu_count() or 1, metavar="K",
                        help="worker processes of the local pool (default: the CPU count)")
     run_p.add_argument("--executor", default="process", metavar="SPEC",
@@ -87,7 +73,7 @@ def add_parser(subparsers: Any) -> None:
         description="Re-fly one drop from its index (its seed follows from the master seed) "
                     "and write its figures; checks the metrics against drops.csv.")
     rep.add_argument("folder", type=Path, metavar="DIR", help="a folder written by 'study run'")
-    rep.add_argument("--drop", type=_count("drop index", 0), required=True, metavar="INDEX",
+    rep.add_argument("--drop", type=count("drop index", 0), required=True, metavar="INDEX",
                      help="the drop's index (column 'index' of drops.csv)")
     rep.add_argument("--out", type=Path, default=None, metavar="DIR",
                      help="where to write the figures (default DIR/replay/drop_INDEX)")
