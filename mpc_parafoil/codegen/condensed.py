@@ -28,7 +28,7 @@ import osqp
 import scipy.sparse as sp
 
 from mpc_parafoil.codegen.common import CodegenError, affine_map
-from mpc_parafoil.control.base import Fallback, SolveStatus, StepResult
+from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
 from mpc_parafoil.control.lmpc import _STATUS, NX, LinearMPC, LinearMPCSettings
 from mpc_parafoil.errors import SolverError
 
@@ -220,12 +220,8 @@ class CondensedLinearMPC:
             )
         self.fallbacks += 1
         self._z = None
-        if self._plan is not None and self._plan.size > 1:
-            self._plan = self._plan[1:]
-            u_fb, kind = float(self._plan[0]), Fallback.SHIFTED_PLAN
-        else:
-            self._plan = None
-            u_fb, kind = 0.0, Fallback.SAFE_COMMAND
+        self._plan, u_arr, kind = shift_plan(self._plan, 0.0)
+        u_fb = float(u_arr)
         return StepResult(u=np.array([u_fb]), status=status, fallback=kind, solve_time=elapsed,
                           iterations=int(res.info.iter), plan=np.array([[u_fb]]),
                           info={"osqp_status": res.info.status})

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Fallback", "SolveStatus", "StepResult"]
+__all__ = ["Fallback", "SolveStatus", "StepResult", "shift_plan"]
 
 Array = npt.NDArray[np.float64]
 
@@ -73,3 +73,26 @@ class StepResult:
     plan: Array = field(default_factory=lambda: np.zeros((0, 1)))
     predicted: Array = field(default_factory=lambda: np.zeros((0, 0)))
     info: dict[str, Any] = field(default_factory=dict)
+
+
+def shift_plan(plan: npt.NDArray[np.float64] | None, safe: npt.ArrayLike
+               ) -> tuple[npt.NDArray[np.float64] | None, npt.NDArray[np.float64], Fallback]:
+    """The documented fallback of every MPC: the previous plan shifted by one step while it
+    lasts, then the safe command.
+
+    Parameters
+    ----------
+    plan : array or None
+        The plan left (first axis: steps), or ``None``.
+    safe : array_like
+        The safe command.
+
+    Returns
+    -------
+    tuple
+        The plan left after this step (``None`` when used up), the command, the fallback kind.
+    """
+    if plan is not None and plan.shape[0] > 1:
+        plan = plan[1:]
+        return plan, np.array(plan[0], dtype=float), Fallback.SHIFTED_PLAN
+    return None, np.array(safe, dtype=float), Fallback.SAFE_COMMAND

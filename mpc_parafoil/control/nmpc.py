@@ -68,7 +68,7 @@ import numpy.typing as npt
 import osqp
 import scipy.sparse as sp
 
-from mpc_parafoil.control.base import Fallback, SolveStatus, StepResult
+from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import ParafoilModel
 
@@ -728,12 +728,7 @@ class NonlinearMPC:
                   ) -> StepResult:
         self.fallbacks += 1
         self._w = self._y = None
-        if self._plan is not None and self._plan.shape[0] > 1:
-            self._plan = self._plan[1:]
-            u, kind = self._plan[0].copy(), Fallback.SHIFTED_PLAN
-        else:
-            self._plan = None
-            u, kind = np.array([self.settings.design_brake, 0.0]), Fallback.SAFE_COMMAND
+        self._plan, u, kind = shift_plan(self._plan, [self.settings.design_brake, 0.0])
         return StepResult(u=u, status=status, fallback=kind, solve_time=time.perf_counter() - t0,
                           iterations=it, plan=u[None, :].copy(), info=info)
 
