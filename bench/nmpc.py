@@ -11,9 +11,11 @@ For each horizon ``N`` at ``dt = 0.25 s`` a closed loop is flown once on ``warg-
 reference that glides straight, then turns at 3 deg/s. The recorded ``(x0, refs, wind, u_prev)``
 sequence is then replayed by every method, in order (RTI and SQP warm-started from their own
 shifted previous solution, IPOPT from its own too, on the first ``ipopt_steps`` problems only: it
-takes about a second per solve). Repeats are interleaved, the method order rotated; times are the
-median and 99th percentile of the per-step wall times of ``NonlinearMPC.solve`` pooled over the
-repeats. See ``bench/README.md``.
+takes about a second per solve). ``rti`` is the default controller (the QP condensed onto
+DAQP), ``rti_osqp`` the same with the sparse QP on OSQP (what the generated C runs). Repeats are
+interleaved, the method order rotated; times are the median and 99th percentile of the per-step
+wall times (``step_ms``) and process CPU times (``step_cpu_ms``) of ``NonlinearMPC.solve``
+pooled over the repeats. See ``bench/README.md``.
 """
 
 from __future__ import annotations
@@ -39,7 +41,11 @@ DT = 0.25
 WIND = np.array([1.0, 0.5, 0.0])
 TURN_RATE = np.deg2rad(3.0)
 TARGET_MS = 5.0  # RTI step, N = 20, median, in Python
-METHODS = ("rti", "sqp", "ipopt")
+METHODS = ("rti", "rti_osqp", "sqp", "ipopt")
+# method -> NMPCSettings overrides ("rti_osqp": the sparse QP on OSQP, as the generated C runs)
+SETTINGS: dict[str, dict[str, Any]] = {"rti": {"solver": "rti"},
+                                       "rti_osqp": {"solver": "rti", "qp_solver": "osqp"},
+                                       "sqp": {"solver": "sqp"}, "ipopt": {"solver": "ipopt"}}
 
 
 @dataclass(frozen=True)
@@ -91,7 +97,7 @@ def run(cfg: Config, log: Any) -> dict[str, Any]:
         ctrl, setup = {}, {}
         for m in METHODS:
             t0 = time.perf_counter()
-            ctrl[m] = NonlinearMPC(model, NMPCSettings(dt=DT, horizon=N, solver=m))
+            ctrl[m] = NonlinearMPC(model, NMPCSettings(dt=DT, horizon=N, **SETTINGS[m]))
             setup[m] = float(f"{time.perf_counter() - t0:.3g}")
         x = tp.x.copy()
         x[2], x[5] = 500.0, 0.1
@@ -106,7 +112,8 @@ def run(cfg: Config, log: Any) -> dict[str, Any]:
         samples: dict[str, list[Any]] = {m: [] for m in METHODS}
         for rep in range(cfg.repeats):
             log(f"N = {N}: repeat {rep + 1}/{cfg.repeats}")
-            order = METHODS[rep % 3:] + METHODS[:rep % 3]
+            j = rep % len(METHODS)
+            order = METHODS[j:] + METHODS[:j]
             for m in order:
                 c = ctrl[m]
                 c.reset()
@@ -114,29 +121,32 @@ def run(cfg: Config, log: Any) -> dict[str, Any]:
                 seq = problems[:cfg.ipopt_steps] if m == "ipopt" else problems
                 out = []
                 for p in seq:
-                    t0 = time.perf_counter()
+                    c0, t0 = time.process_time(), time.perf_counter()
                     r = c.solve(*p)
-                    out.append((time.perf_counter() - t0, r))
+                    out.append((time.perf_counter() - t0, r, time.process_time() - c0))
                 samples[m].append(out)
         res: dict[str, Any] = {"N": N, "dt": DT, "steps": cfg.steps, "setup_seconds": setup,
                                "compiled_linearization": ctrl["rti"].compiled}
         for m in METHODS:
             flat = [s for rep in samples[m] for s in rep[1:]]  # first step: cold start
             res[m] = {
-                "step_ms": _ms([w for w, _ in flat]),
-                "iterations_median": float(np.median([r.iterations for _, r in flat])),
+                "step_ms": _ms([w for w, _, _ in flat]),
+                # CPU time of the process (all threads): what the step costs, less sensitive
+                # than wall time to other jobs on a shared machine
+                "step_cpu_ms": _ms([cpu for _, _, cpu in flat]),
+                "iterations_median": float(np.median([r.iterations for _, r, _ in flat])),
                 "qp_iterations_median": (float(np.median([r.info.get("qp_iterations", 0)
-                                                          for _, r in flat]))
+                                                          for _, r, _ in flat]))
                                          if m != "ipopt" else None),
-                "statuses": sorted({r.status.value for _, r in flat}),
-                "fallbacks": sum(r.fallback.value != "none" for _, r in flat),
+                "statuses": sorted({r.status.value for _, r, _ in flat}),
+                "fallbacks": sum(r.fallback.value != "none" for _, r, _ in flat),
             }
         # quality: first input of RTI and SQP against IPOPT on the shared first steps
         k = min(cfg.ipopt_steps, len(problems))
-        u_ip = np.array([r.u for _, r in samples["ipopt"][0][:k]])
+        u_ip = np.array([r.u for _, r, _ in samples["ipopt"][0][:k]])
         res["first_input_max_abs_diff_vs_ipopt"] = {
-            m: float(f"{np.abs(np.array([r.u for _, r in samples[m][0][:k]]) - u_ip).max():.3g}")
-            for m in ("rti", "sqp")}
+            m: float(f"{np.abs(np.array([r.u for _, r, _ in samples[m][0][:k]]) - u_ip).max():.3g}")
+            for m in ("rti", "rti_osqp", "sqp")}
         cases[f"N{N}"] = res
         if N == 20:
             target = res["rti"]["step_ms"]["median"]
@@ -148,7 +158,8 @@ def run(cfg: Config, log: Any) -> dict[str, Any]:
                    "formulation": "rigid6", "turn_rate_deg_s": 3.0,
                    "settings": {k: v for k, v in asdict(NMPCSettings()).items()
                                 if k not in ("horizon", "solver")}},
-        "machine": {**describe(("casadi", "numpy", "osqp")), "load_average": load_average()},
+        "machine": {**describe(("casadi", "numpy", "osqp", "daqp")),
+                    "load_average": load_average()},
         "cases": cases,
         "targets": {"rti_step_N20_median_ms": {
             "description": "RTI step for N = 20 under 5 ms median in Python",

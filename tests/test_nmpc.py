@@ -174,6 +174,38 @@ def test_fallbacks_counted(rigid6: ParafoilModel, glide: TrimPoint, sqp: Nonline
     assert tiny.fallbacks == 1
 
 
+def test_condensed_qp_matches_the_sparse_qp(rigid6: ParafoilModel, glide: TrimPoint) -> None:
+    """One SQP iteration with the QP condensed onto DAQP and with the sparse QP on OSQP (tight
+    tolerance, polished) from the same cold guess: the same step, the same residuals."""
+    x0, ref, hd = _problem(glide, 0.4, 0.05)
+    x0[3] = 0.3
+    out = {}
+    for qp in ("daqp", "osqp"):
+        c = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp", max_iter=1,
+                                              qp_solver=qp, qp_eps=1e-10, qp_polish=True))
+        out[qp] = c.solve(x0, ref, hd, (2.0, -1.0, 0.0), (0.5, 0.1))
+    a, b = out["daqp"], out["osqp"]
+    assert a.fallback is Fallback.NONE and b.fallback is Fallback.NONE
+    assert_allclose(a.plan, b.plan, atol=1e-7, err_msg="input plan, DAQP vs OSQP")
+    assert_allclose(a.predicted, b.predicted, atol=1e-6, err_msg="states, DAQP vs OSQP")
+    assert_allclose(a.dual_residual, b.dual_residual, rtol=1e-6, atol=1e-9)
+    assert_allclose(a.primal_residual, b.primal_residual, rtol=1e-6, atol=1e-12)
+    assert a.info["qp_solver"] == "daqp" and b.info["qp_solver"] == "osqp"
+
+
+@pytest.mark.parametrize("qp_solver", ["daqp", "osqp"])
+def test_infeasible_qp_falls_back(rigid6: ParafoilModel, glide: TrimPoint,
+                                  qp_solver: str) -> None:
+    """The last brake setting 0.6 above the box: the rate limit (0.25 per step) and the box
+    cannot both hold at the first step, the QP is infeasible, the safe command is applied."""
+    x0, ref, hd = _problem(glide)
+    c = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, qp_solver=qp_solver))
+    r = c.solve(x0, ref, hd, (0.0, 0.0, 0.0), (1.6, 0.0))
+    assert r.status is SolveStatus.INFEASIBLE, r.info
+    assert r.fallback is Fallback.SAFE_COMMAND and c.fallbacks == 1
+    assert_allclose(r.u, [0.5, 0.0])
+
+
 def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     x0, ref, hd = _problem(glide)
     with pytest.raises(SolverError, match=r"ref_headings: expected shape \(10,\)"):

@@ -18,7 +18,7 @@ import shutil
 import tempfile
 import threading
 import time
-from dataclasses import fields, replace
+from dataclasses import asdict, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -305,6 +305,12 @@ def use_c_controller(autopilot: Any, controller: CLinearMPC | CNonlinearMPC) -> 
 _DROP_LOCK = threading.Lock()
 
 
+def _design(settings: Any) -> dict[str, Any]:
+    """Settings that define the controller (the Python-side QP solver choice left out: the
+    generated C always solves the sparse QP on OSQP)."""
+    return {k: v for k, v in asdict(settings).items() if k != "qp_solver"}
+
+
 def run_drop_with(scenario: Any, controller: Any, model: ParafoilModel | None = None) -> Any:
     """:func:`~mpc_parafoil.drop.run_drop` of ``scenario`` with ``controller`` in the loop.
 
@@ -339,7 +345,7 @@ def run_drop_with(scenario: Any, controller: Any, model: ParafoilModel | None = 
     def factory(*args: Any, **kwargs: Any) -> Any:
         autopilot = original(*args, **kwargs)
         current = getattr(autopilot, attr)
-        if current.settings != controller.settings:
+        if _design(current.settings) != _design(controller.settings):
             raise CodegenError(f"scenario.{kind}: expected the controller's settings "
                                f"{controller.settings}, got {current.settings}")
         setattr(autopilot, attr, controller)

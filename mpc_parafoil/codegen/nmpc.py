@@ -16,14 +16,16 @@ is generated from those very Functions, so a change of the NMPC's cost or model 
 C. The QP is solved by OSQP's embedded code in mode 2 (``parameters="matrices"``: the values of
 ``P`` and ``A`` are updated and the KKT matrix refactorized every step, ``rho`` adapts as in
 Python); the choice against CasADi's ``qrqp`` is measured in ``docs/codegen.md``. Embedded OSQP
-does not polish: the Python twin (:func:`python_twin`) is the controller with its OSQP set up
-without polishing, which the C equals to rounding.
+does not polish: the Python twin (:func:`python_twin`) is the controller with
+``qp_solver="osqp"`` (the sparse QP; the Python default condenses it onto DAQP, the same
+minimiser to the QP tolerances) set up without polishing, which the C equals to rounding.
 """
 
 from __future__ import annotations
 
 import shutil
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -102,7 +104,8 @@ def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> N
     settings : NMPCSettings, optional
         Controller settings (``solver="rti"``).
     """
-    mpc = NonlinearMPC(model, settings)
+    # the sparse QP on OSQP, as the generated C solves it (not the condensed DAQP default)
+    mpc = NonlinearMPC(model, replace(settings or NMPCSettings(), qp_solver="osqp"))
     _check_settings(mpc.settings)
     mpc._qp = embedded_solver(mpc)
     return mpc
@@ -255,7 +258,8 @@ def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLib
     (folder / f"pf_{NAME}.h").write_text(header(mpc, vehicle, ref_layout(mpc)))
     (folder / f"pf_{NAME}.c").write_text(source)
     lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=mpc.np_ - NX, nu=NU,
-                           nz=mpc.nw, settings=settings_dict(s), layout=ref_layout(mpc))
+                           nz=mpc.nw, settings=settings_dict(replace(s, qp_solver="osqp")),
+                           layout=ref_layout(mpc))
     osqp_src = sorted(p.relative_to(folder).as_posix() for p in (osqp_dir / "src").glob("*.c"))
     write_project(lib, [f"pf_{NAME}.c", f"pf_{NAME}_funcs.c", f"osqp/{PREFIX}workspace.c",
                         *osqp_src],

@@ -69,6 +69,7 @@ import osqp
 import scipy.sparse as sp
 
 from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
+from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import ParafoilModel
 
@@ -145,13 +146,18 @@ class NMPCSettings:
     step_tol : float
         SQP stops when ``|d|_inf`` falls below this.
     qp_max_iter : int
-        OSQP iteration budget per QP.
+        Iteration budget per QP (DAQP active-set or OSQP ADMM iterations).
     qp_eps : float
-        OSQP ``eps_abs = eps_rel``.
+        OSQP ``eps_abs = eps_rel`` (``qp_solver="osqp"``).
     qp_polish : bool or None
         OSQP solution polishing (one more factorization per QP, active-set accuracy); ``None``
         (default): on for ``"sqp"``, off for ``"rti"`` (one inexact iteration per sample does
         not need it, and the embedded OSQP of the generated C has none).
+    qp_solver : {"daqp", "osqp"}
+        ``daqp`` (default): the QP condensed onto inputs and slacks and solved by the dual
+        active-set solver DAQP (:mod:`mpc_parafoil.control.nmpc_qp`), exact to its
+        tolerances; ``osqp``: the sparse QP in all of ``w`` on OSQP, set up once and updated
+        in place (what the generated C embeds).
     compile : bool
         Compile the linearization with the system C compiler (falls back to CasADi's VM).
     """
@@ -187,6 +193,7 @@ class NMPCSettings:
     qp_max_iter: int = 4000
     qp_eps: float = 1e-8
     qp_polish: bool | None = None
+    qp_solver: Literal["daqp", "osqp"] = "daqp"
     compile: bool = True
 
     def __post_init__(self) -> None:
@@ -224,6 +231,9 @@ class NMPCSettings:
         if self.solver not in ("rti", "sqp", "ipopt"):
             raise SolverError(f"NMPCSettings.solver: expected 'rti', 'sqp' or 'ipopt', "
                               f"got {self.solver!r}")
+        if self.qp_solver not in ("daqp", "osqp"):
+            raise SolverError(f"NMPCSettings.qp_solver: expected 'daqp' or 'osqp', "
+                              f"got {self.qp_solver!r}")
         if self.qp_polish is not None and not isinstance(self.qp_polish, bool):
             raise SolverError(f"NMPCSettings.qp_polish: expected a bool or None, "
                               f"got {self.qp_polish!r}")
@@ -423,14 +433,21 @@ class NonlinearMPC:
         u0 = ca.MX.sym("u", NU)
         roll = F.mapaccum(N)(x0, ca.repmat(u0, 1, N), ca.repmat(wind, 1, N))
         rollout = ca.Function("nmpc_rollout", [p, u0], [roll], ["p", "u"], ["X"])
+        self._condensed = s.solver != "ipopt" and s.qp_solver == "daqp"
+        # the linearization the SQP iterations call: the QP condensed in the compiled
+        # function (DAQP), or the sparse QP's data (OSQP, and IPOPT's final residuals)
+        step_lin = (condensed_linearization("nmpc_linearize_condensed", w, p, fv, gradv, g, cv,
+                                            Hv, Jcv, A, B, self._cl, self._cu, NX, NU, N)
+                    if self._condensed else lin)
         self.compiled = False
         self._lin_native = self._def_native = self._merit_native = self._F_native = None
         self._lin, self._defects, self._rollout, self._merit = lin, defects, rollout, merit
+        self._step_lin = step_lin
         if s.compile:
             try:
                 from mpc_parafoil.jit import native
 
-                self._lin_native = native(lin)
+                self._lin_native = native(step_lin)
                 self._def_native = native(defects)
                 self._F_native = native(F)
                 if s.solver == "sqp":
@@ -439,15 +456,18 @@ class NonlinearMPC:
             except Exception:  # CompileError, or no compiler: keep the VM (documented)
                 self._lin_native = self._def_native = self._merit_native = None
                 self._F_native = None
-        self._bufs = [np.zeros(int(lin.nnz_out(i))) for i in range(lin.n_out())]
+        self._bufs = [np.zeros(int(step_lin.nnz_out(i))) for i in range(step_lin.n_out())]
         self._gbuf = np.zeros(self._ng)
         self._mbufs = [np.zeros(1), np.zeros(self._ng), np.zeros(self._nc)]
         self._xbuf = np.zeros(NX)
         # the QP's constraint matrix, values replaced in place each iteration (dual residual)
         self._A_csc = sp.csc_matrix((np.zeros(self._A_sp.nnz()), np.array(self._A_sp.row()),
                                      np.array(self._A_sp.colind())), shape=self._A_sp.shape)
+        self._cqp: CondensedQP | None = None
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
+        elif self._condensed:
+            self._cqp = CondensedQP(self._P_sp, Jcv.sparsity(), self._ng, s.qp_max_iter)
         else:
             self._setup_osqp()
 
@@ -483,10 +503,12 @@ class NonlinearMPC:
 
     # ------------------------------------------------------------------ evaluation
     def _linearize(self, w: Array, p: Array) -> list[Array]:
+        """Outputs of the SQP's linearization at ``w``: ``(f, grad, g, c, Px, Ax)`` of the
+        sparse QP, or :data:`~mpc_parafoil.control.nmpc_qp.CONDENSED_OUTPUTS`."""
         if self._lin_native is not None:
             self._lin_native([w, p], self._bufs)
             return self._bufs
-        return [np.asarray(v, dtype=float).ravel() for v in self._lin(w, p)]
+        return [np.asarray(v, dtype=float).ravel(order="F") for v in self._step_lin(w, p)]
 
     def _defect(self, w: Array, p: Array) -> Array:
         if self._def_native is not None:
@@ -623,26 +645,17 @@ class NonlinearMPC:
         prim = dual = cost = float("nan")
         step = float("inf")
         for it in range(1, n_it + 1):
-            f, grad, g, c, Px, Ax = self._linearize(w, p)
+            outs = self._linearize(w, p)
+            f, _grad, g, c = outs[:4]
             cost = float(f[0])
-            if not (math.isfinite(cost) and np.all(np.isfinite(grad)) and np.all(np.isfinite(g))
-                    and np.all(np.isfinite(Px)) and np.all(np.isfinite(Ax))):
+            if not all(np.all(np.isfinite(v)) for v in outs):
                 # never hand non-finite data to OSQP (its factorization would be left broken)
                 return self._fallback(SolveStatus.FAILED, t0, it,
                                       {"reason": "non-finite linearization"})
-            self._qp.update(Px=Px, Ax=Ax, q=grad, l=np.concatenate([-g, self._cl - c]),
-                            u=np.concatenate([-g, self._cu - c]))
-            res = self._qp.solve(raise_error=False)
-            qp_iters += int(res.info.iter)
-            qp_status = _OSQP_OK.get(res.info.status)
-            d = np.asarray(res.x, dtype=float) if res.x is not None else None
-            if qp_status is None or d is None or not np.all(np.isfinite(d)):
-                st = _OSQP_STATUS.get(res.info.status, SolveStatus.FAILED)
-                return self._fallback(st, t0, it, {"osqp_status": res.info.status,
-                                                   "qp_iterations": qp_iters})
-            y = np.asarray(res.y, dtype=float)
-            self._A_csc.data[:] = Ax
-            dual = float(np.max(np.abs(grad + self._A_csc.T @ y)))
+            st, d, y, dual, n_qp, qp_info = self._qp_step(outs)
+            qp_iters += n_qp
+            if d is None or y is None:
+                return self._fallback(st, t0, it, {**qp_info, "qp_iterations": qp_iters})
             if s.solver == "sqp":
                 if it == 1:
                     filt: list[tuple[float, float]] = []
@@ -665,8 +678,32 @@ class NonlinearMPC:
         if s.solver == "rti" and status is not SolveStatus.SOLVED:
             status = SolveStatus.SOLVED_INACCURATE
         info.update({"qp_iterations": qp_iters, "step_inf_norm": step, "solver": s.solver,
-                     "cold_start": cold})
+                     "qp_solver": s.qp_solver, "cold_start": cold})
         return self._accept(w, status, t0, it, cost, prim, dual, info)
+
+    def _qp_step(self, outs: list[Array]) -> tuple[SolveStatus, Array | None, Array | None,
+                                                    float, int, dict[str, Any]]:
+        """Solve the QP subproblem of the linearization ``outs``: ``(status, d, y, dual,
+        iterations, info)``, with ``dual`` the NLP's stationarity residual at the linearization
+        point with the QP's multipliers; ``d`` and ``y`` are ``None`` when the QP solver failed
+        (``status`` says why)."""
+        if self._cqp is not None:
+            r = self._cqp.solve(outs)
+            return (r.status, r.d, r.y, r.dual_residual, r.iterations,
+                    {"daqp_exitflag": r.exitflag})
+        _f, grad, g, c, Px, Ax = outs
+        self._qp.update(Px=Px, Ax=Ax, q=grad, l=np.concatenate([-g, self._cl - c]),
+                        u=np.concatenate([-g, self._cu - c]))
+        res = self._qp.solve(raise_error=False)
+        its = int(res.info.iter)
+        d = np.asarray(res.x, dtype=float) if res.x is not None else None
+        if _OSQP_OK.get(res.info.status) is None or d is None or not np.all(np.isfinite(d)):
+            st = _OSQP_STATUS.get(res.info.status, SolveStatus.FAILED)
+            return st, None, None, float("nan"), its, {"osqp_status": res.info.status}
+        y = np.asarray(res.y, dtype=float)
+        self._A_csc.data[:] = Ax
+        dual = float(np.max(np.abs(grad + self._A_csc.T @ y)))
+        return SolveStatus.SOLVED, d, y, dual, its, {}
 
     def _line_search(self, w: Array, d: Array, p: Array, f: Array, g: Array, c: Array,
                      filt: list[tuple[float, float]], h_max: float) -> float:
@@ -707,7 +744,7 @@ class NonlinearMPC:
                   "Infeasible_Problem_Detected": SolveStatus.INFEASIBLE}.get(
                       ret, SolveStatus.FAILED)
             return self._fallback(st, t0, it, {"ipopt_status": ret})
-        f, grad, g, _c, _px, Ax = self._linearize(wn, p)
+        f, grad, g, _c, _px, Ax = self._linearize(wn, p)  # the sparse data (IPOPT)
         A = sp.csc_matrix((Ax, self._A_sp.row(), self._A_sp.colind()), shape=self._A_sp.shape)
         dual = float(np.max(np.abs(grad + A.T @ lam)))
         prim = float(np.max(np.abs(g)))
@@ -736,5 +773,5 @@ class NonlinearMPC:
         """Forget the previous solution, multipliers and plan (the next call starts cold)."""
         self._w = self._y = None
         self._plan = None
-        if self.settings.solver != "ipopt":
+        if self.settings.solver != "ipopt" and self._cqp is None:
             self._qp.warm_start(x=np.zeros(self.nw), y=np.zeros(self._A_sp.shape[0]))

@@ -1,0 +1,234 @@
+"""The NMPC's QP subproblem condensed onto the inputs and slacks, solved with DAQP.
+
+The SQP subproblem of :class:`~mpc_parafoil.control.nmpc.NonlinearMPC` in the step
+``d = [dX, dU, dS]`` is
+
+.. math::
+    \\min_d \\tfrac12 d^T P d + q^T d \\quad \\text{s.t.} \\quad
+    J_g d = -g, \\quad c_l - c \\le J_c d \\le c_u - c
+
+with the shooting constraints ``J_g`` block lower bidiagonal: ``dX_0 = -g_0`` and
+``dX_{k+1} = A_k dX_k + B_k dU_k + g_{k+1}`` (``A_k, B_k`` the exact interval Jacobians).
+Condensing eliminates the states by that forward recursion, ``dX = T z + t`` with
+``z = [dU, dS]``, and leaves a dense, strictly convex QP in ``z`` alone (``2 N`` inputs and
+``2 N`` slacks: 80 variables for ``N = 20`` against 332 in the sparse problem):
+
+.. math::
+    \\min_z \\tfrac12 z^T P_c z + q_c^T z \\quad \\text{s.t.} \\quad
+    l_c \\le A_c z \\le u_c
+
+which the dual active-set solver DAQP solves exactly (to its feasibility tolerances) in a few
+tens of active-set iterations, without the ADMM tail of a first-order method. The condensing
+is part of the compiled linearization (:func:`condensed_linearization`: CasADi builds ``T``,
+``t``, ``P_c``, ``q_c``, ``A_c`` and the shifted bounds from the exact interval Jacobians with
+the sparsity of every block, so the generated C touches only structural nonzeros); Python
+only calls DAQP and expands ``d = [T z + t, z]``.
+
+The dual residual is that of the full QP's solution: with the shooting multipliers taken from
+the state rows of the stationarity (which makes those rows exact), the NLP's stationarity
+residual at the linearization point, ``|grad + J_g^T lambda + J_c^T y|_inf``, equals
+``|P d + r|_inf`` with ``r`` the condensed QP's own stationarity residual on the ``z`` rows
+(zero to rounding for DAQP's exact solution). It is what the sparse OSQP path reports, to the
+QP tolerances.
+
+Condensing costs ``O(N^2)`` in the horizon (``T`` is block lower triangular and dense below
+the diagonal); at the horizons of this toolkit (N <= 40) that is cheaper than the sparse
+problem's KKT factorization.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import daqp
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse as sp
+
+from mpc_parafoil.control.base import SolveStatus
+
+__all__ = ["CONDENSED_OUTPUTS", "CondensedQP", "QPResult", "condensed_linearization"]
+
+Array = npt.NDArray[np.float64]
+DAQP_INF = 1e30  # DAQP's "no bound"
+CONDENSED_OUTPUTS = ("f", "grad", "g", "c", "Px", "Pc", "qc", "Ac", "lc", "uc", "T", "t")
+"""Outputs of :func:`condensed_linearization`, in order."""
+
+_DAQP_STATUS = {1: SolveStatus.SOLVED, 2: SolveStatus.SOLVED_INACCURATE,
+                -1: SolveStatus.INFEASIBLE, -3: SolveStatus.INFEASIBLE,
+                -4: SolveStatus.MAX_ITER}
+
+
+def condensed_linearization(name: str, w: ca.MX, p: ca.MX, f: ca.MX, grad: ca.MX, g: ca.MX,
+                            c: ca.MX, H: ca.MX, Jc: ca.MX, A: ca.MX, B: ca.MX,
+                            cl: Array, cu: Array, nx: int, nu: int, horizon: int
+                            ) -> ca.Function:
+    """The linearization with the QP condensed onto ``z = [dU, dS]`` (module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Function name.
+    w, p : MX
+        Decision variables ``[X, U, S]`` and parameters.
+    f, grad, g, c : MX
+        Cost, its gradient, shooting defects (initial value first) and the inequality rows.
+    H : MX
+        Upper triangle of the QP Hessian (its nonzeros are output as ``Px``).
+    Jc : MX
+        Jacobian of ``c``.
+    A, B : MX
+        Interval Jacobians side by side: ``nx x nx N`` and ``nx x nu N``.
+    cl, cu : arrays
+        Bounds of ``c`` (infinite where unbounded).
+    nx, nu, horizon : int
+        Dimensions and the horizon ``N``.
+
+    Returns
+    -------
+    casadi.Function
+        ``(w, p) ->`` :data:`CONDENSED_OUTPUTS`, all dense: ``Pc`` (nz x nz), ``qc``, ``Ac``
+        (nc x nz), ``lc``, ``uc`` (nc), ``T`` (ng x nu N), ``t`` (ng).
+    """
+    N, nuN = horizon, nu * horizon
+    nw, ng = w.shape[0], nx * (horizon + 1)
+    nS = nw - ng - nuN
+    As, Bs = ca.horzsplit(A, nx), ca.horzsplit(B, nu)
+    Tk, tk = ca.MX(nx, nuN), -g[:nx]
+    T_rows, t_rows = [Tk], [tk]
+    for k in range(N):
+        E = ca.horzcat(ca.MX(nx, nu * k), Bs[k], ca.MX(nx, nu * (N - k - 1)))
+        Tk = ca.mtimes(As[k], Tk) + E
+        tk = ca.mtimes(As[k], tk) + g[nx * (k + 1):nx * (k + 2)]
+        T_rows.append(Tk)
+        t_rows.append(tk)
+    T, t = ca.vertcat(*T_rows), ca.vertcat(*t_rows)
+    Tz = ca.horzcat(T, ca.MX(ng, nS))  # the slacks do not enter the dynamics
+    P = H + H.T - ca.diag(ca.diag(H))
+    Pxx, Pzx, Pzz = P[:ng, :ng], P[ng:, :ng], P[ng:, ng:]
+    PzxT = ca.mtimes(Pzx, Tz)
+    Pc = ca.mtimes(Tz.T, ca.mtimes(Pxx, Tz)) + PzxT + PzxT.T + Pzz
+    qc = ca.mtimes(Tz.T, grad[:ng] + ca.mtimes(Pxx, t)) + grad[ng:] + ca.mtimes(Pzx, t)
+    Acx, Acz = Jc[:, :ng], Jc[:, ng:]
+    Ac = ca.mtimes(Acx, Tz) + Acz
+    shift = ca.mtimes(Acx, t)
+    lo = ca.DM(np.where(np.isfinite(cl), cl, -DAQP_INF))
+    hi = ca.DM(np.where(np.isfinite(cu), cu, DAQP_INF))
+    outs = [f, grad, g, c, H.nz[:], ca.densify(Pc), qc, ca.densify(Ac), lo - c - shift,
+            hi - c - shift, ca.densify(T), t]
+    return ca.Function(name, [w, p], [ca.densify(o) for o in outs], ["w", "p"],
+                       list(CONDENSED_OUTPUTS))
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """Solution of one QP subproblem.
+
+    Attributes
+    ----------
+    status : SolveStatus
+        ``SOLVED`` when the QP solver reports an optimal solution, else why not.
+    d : (nw,) array or None
+        Step in ``w`` (``None`` unless solved).
+    y : array or None
+        Multipliers (DAQP: of the condensed QP's rows, ``J_c``'s rows; OSQP's sign convention,
+        positive at an active upper bound), ``None`` unless solved.
+    dual_residual : float
+        Stationarity residual of the NLP at the linearization point with the QP's multipliers
+        (module docstring).
+    iterations : int
+        Active-set iterations.
+    exitflag : int
+        DAQP's own exit flag.
+    """
+
+    status: SolveStatus
+    d: Array | None
+    y: Array | None
+    dual_residual: float
+    iterations: int
+    exitflag: int
+
+
+class CondensedQP:
+    """Solve the condensed QP of :func:`condensed_linearization`'s outputs with DAQP.
+
+    Rows of ``J_c`` that bound a single variable of ``z`` with coefficient 1 (the input box,
+    ``S >= 0``) go to DAQP as simple bounds, which it handles without a row of its
+    constraint matrix (checked on every call: a row whose coefficient is not 1 stays general).
+
+    Parameters
+    ----------
+    P_sparsity : casadi.Sparsity
+        Pattern of the upper-triangular Hessian ``P`` (nw x nw), whose nonzeros are ``Px``.
+    Jc_sparsity : casadi.Sparsity
+        Pattern of ``J_c`` (nc x nw).
+    ng : int
+        Number of shooting constraints (states in ``w``: ``nx (N + 1)``).
+    iter_limit : int
+        DAQP iteration budget.
+    """
+
+    def __init__(self, P_sparsity: ca.Sparsity, Jc_sparsity: ca.Sparsity, ng: int,
+                 iter_limit: int) -> None:
+        self.nw = int(P_sparsity.shape[1])
+        self.iter_limit = iter_limit
+        # simple-bound rows: one structural nonzero, in a column of z; at most one per column
+        jr = np.array(Jc_sparsity.row())
+        jcol = np.repeat(np.arange(self.nw), np.diff(Jc_sparsity.colind()))
+        counts = np.bincount(jr, minlength=Jc_sparsity.shape[0])
+        single = {int(r): int(c) - ng for r, c in zip(jr, jcol, strict=True)
+                  if counts[r] == 1 and c >= ng}
+        first: dict[int, int] = {}
+        for r, zc in sorted(single.items()):
+            first.setdefault(zc, r)
+        nz = self.nw - ng
+        if sorted(first) == list(range(nz)):  # every z has one: DAQP's simple bounds
+            self._box = np.array([first[j] for j in range(nz)], dtype=np.intp)
+            self._gen = np.setdiff1d(np.arange(Jc_sparsity.shape[0]), self._box)
+        else:
+            self._box = np.zeros(0, dtype=np.intp)
+            self._gen = np.arange(Jc_sparsity.shape[0])
+        rows, colind = np.array(P_sparsity.row()), np.array(P_sparsity.colind())
+        self._P = sp.csc_matrix((np.zeros(len(rows)), rows, colind), shape=P_sparsity.shape)
+        cols = np.repeat(np.arange(self.nw), np.diff(colind))
+        self._diag = np.flatnonzero(rows == cols)
+        self._diag_at = rows[self._diag]
+        self._sense: npt.NDArray[np.int32] | None = None
+
+    def solve(self, outs: list[Array]) -> QPResult:
+        """Solve the QP given the buffers of :data:`CONDENSED_OUTPUTS` (``Pc`` and ``Ac``
+        column-major, as CasADi returns them)."""
+        _f, _grad, _g, _c, Px, Pcv, qc, Acv, lc, uc, Tv, t = outs
+        nz, nc = len(qc), len(lc)
+        Pc = Pcv.reshape(nz, nz, order="F")
+        Ac = Acv.reshape(nc, nz, order="F")
+        box, gen = self._box, self._gen
+        if box.size and not np.all(Ac[box, np.arange(nz)] == 1.0):
+            box, gen = box[:0], np.arange(nc)
+        if self._sense is None or len(self._sense) != nc:
+            self._sense = np.zeros(nc, dtype=np.int32)
+        rows = np.concatenate([box, gen])
+        z, _fv, flag, info = daqp.solve(Pc, qc, np.ascontiguousarray(Ac[gen]), uc[rows],
+                                        lc[rows], self._sense, iter_limit=self.iter_limit)
+        its = int(info.get("iterations", 0))
+        status = _DAQP_STATUS.get(int(flag), SolveStatus.FAILED)
+        if status is not SolveStatus.SOLVED or not np.all(np.isfinite(z)):
+            bad = status if status is not SolveStatus.SOLVED else SolveStatus.FAILED
+            return QPResult(bad, None, None, float("nan"), its, int(flag))
+        z = np.asarray(z, dtype=float)
+        yc = np.empty(nc)
+        yc[rows] = info["lam"]
+        ng = len(t)
+        T = Tv.reshape(ng, -1, order="F")
+        d = np.concatenate([T @ z[:T.shape[1]] + t, z])
+        # P d from the upper triangle: P = U + U' - diag(U)
+        self._P.data[:] = Px
+        Pd = self._P @ d + self._P.T @ d
+        Pd[self._diag_at] -= Px[self._diag] * d[self._diag_at]
+        # NLP stationarity with the QP's multipliers: -P d on the state rows, r - P d on z's
+        # (r: the condensed QP's own stationarity residual)
+        Pd[ng:] -= Pc @ z + qc + Ac.T @ yc
+        return QPResult(SolveStatus.SOLVED, d, yc, float(np.max(np.abs(Pd))), its, int(flag))
+
