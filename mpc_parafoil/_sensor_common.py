@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import is_finite
 from mpc_parafoil.errors import SensorError
 
 Array = npt.NDArray[np.float64]
@@ -31,7 +32,7 @@ def _scalar(owner: str, name: str, value: Any, unit: str, rule: str = "finite") 
     """A finite real; ``rule`` "positive" (> 0), "nonneg" (>= 0) or "finite"."""
     expected = {"positive": f"a finite value > 0 {unit}", "nonneg": f"a finite value >= 0 {unit}",
                 "finite": f"a finite value in {unit}"}[rule]
-    if not _is_real(value) or not math.isfinite(float(value)):
+    if not is_finite(value):  # a real number representable as a finite float
         raise _fail(owner, name, expected, value)
     v = float(value)
     if (rule == "positive" and v <= 0.0) or (rule == "nonneg" and v < 0.0):
@@ -46,7 +47,7 @@ def _vec3(owner: str, name: str, value: Any, unit: str) -> tuple[float, ...]:
     try:
         out = tuple(float(v) for v in items if _is_real(v))
         n = len(items)
-    except TypeError:
+    except (TypeError, OverflowError):
         raise _fail(owner, name, expected, value) from None
     if n != 3 or len(out) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in out):
         raise _fail(owner, name, expected, value)
@@ -57,7 +58,7 @@ def _dropouts(owner: str, value: Any) -> tuple[tuple[float, float], ...]:
     """Sorted, non-overlapping windows ``(t_start, t_end)``, ``t_start < t_end``; touching is ok."""
     try:
         pairs = tuple((float(a), float(b)) for a, b in value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise _fail(owner, "dropouts", "a sequence of (t_start, t_end) pairs in s", value) from None
     prev_end = -math.inf
     for i, (a, b) in enumerate(pairs):

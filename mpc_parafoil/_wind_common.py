@@ -8,13 +8,13 @@ where the wind blows **from**, degrees clockwise from north.
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import is_finite, short_repr
 from mpc_parafoil.errors import WindError
 
 Array = npt.NDArray[np.float64]
@@ -27,8 +27,9 @@ _DIRECTION: Rule = ("in [0, 360] deg (direction the wind blows from, clockwise f
 
 def _number(owner: str, name: str, value: Any, expected: str, ok: Callable[[float], bool]) -> float:
     """``float(value)`` if it is a finite real number satisfying ``ok``, else a WindError."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise WindError(f"{owner}.{name}: expected a finite number {expected}, got {value!r}")
+    if not is_finite(value):  # also a bool, a non-number or an integer beyond the float range
+        raise WindError(f"{owner}.{name}: expected a finite number {expected}, "
+                        f"got {short_repr(value)}")
     v = float(value)
     if not (math.isfinite(v) and ok(v)):
         raise WindError(f"{owner}.{name}: expected a finite number {expected}, got {v!r}")
@@ -46,7 +47,7 @@ def _validate(obj: object, rules: dict[str, Rule]) -> None:
 
 
 def _time(t: Any) -> float:
-    if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(float(t)):
+    if not is_finite(t):
         raise WindError(f"t: expected a finite time in s, got {t!r}")
     return float(t)
 

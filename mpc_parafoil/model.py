@@ -75,6 +75,11 @@ class ModelOptions:
 
     munk_moment: bool = False
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.munk_moment, bool):
+            raise ModelError(f"ModelOptions.munk_moment: expected true or false, "
+                             f"got {self.munk_moment!r}")
+
 
 @dataclass(frozen=True)
 class ParafoilModel:

@@ -30,6 +30,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.stats
 
+from mpc_parafoil._checks import is_finite, short_repr
 from mpc_parafoil.errors import SensorError
 from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.jit import CompileError, compiled
@@ -111,12 +112,12 @@ class NavConfig:
                      "sigma0_attitude", "sigma0_velocity", "sigma0_rates", "sigma0_wind",
                      "sigma0_bias", "max_substep", "buffer_s"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+            if not (is_finite(value) and value > 0.0):
                 raise SensorError(f"NavConfig.{name}: expected a positive finite number, "
-                                  f"got {value!r}")
-        if not 0.5 < self.gate_probability < 1.0:
+                                  f"got {short_repr(value)}")
+        if not (is_finite(self.gate_probability) and 0.5 < self.gate_probability < 1.0):
             raise SensorError(f"NavConfig.gate_probability: expected a value in (0.5, 1), "
-                              f"got {self.gate_probability!r}")
+                              f"got {short_repr(self.gate_probability)}")
 
     def initial_covariance(self) -> Array:
         """Diagonal initial covariance of the 17 filter states."""

@@ -487,6 +487,8 @@ def vehicle_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Vehicl
     VehicleError
         Naming the offending field, what was expected and what was found.
     """
+    if not isinstance(data, Mapping):
+        raise _fail("<document>", "a table of vehicle sections", type(data).__name__)
     top = {"name", "description", *_SECTIONS, *_OPTIONAL_SECTIONS}
     unknown = sorted(set(data) - top)
     if unknown:
@@ -523,16 +525,22 @@ def available_vehicles() -> list[str]:
 
 def vehicle_path(name_or_path: str | Path) -> Path:
     """Resolve a built-in vehicle name or a path to a TOML file."""
+    if not isinstance(name_or_path, str | os.PathLike):
+        raise _fail("vehicle", "a built-in vehicle name or a path (a string)", name_or_path)
     text = str(name_or_path)
     candidate = Path(name_or_path)
-    if text and candidate.suffix != ".toml" and "/" not in text and os.sep not in text:
-        builtin = _builtin_dir() / f"{text}.toml"
-        if builtin.is_file():
-            return builtin  # a built-in name wins over a same-named folder in the working dir
-    if text and (candidate.suffix == ".toml" or candidate.exists()):
-        if not candidate.is_file():
-            raise _fail("vehicle", "an existing vehicle file", str(candidate))
-        return candidate
+    try:
+        if text and candidate.suffix != ".toml" and "/" not in text and os.sep not in text:
+            builtin = _builtin_dir() / f"{text}.toml"
+            if builtin.is_file():
+                return builtin  # a built-in name wins over a same-named folder in the cwd
+        if text and (candidate.suffix == ".toml" or candidate.exists()):
+            if not candidate.is_file():
+                raise _fail("vehicle", "an existing vehicle file", str(candidate))
+            return candidate
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise _fail("vehicle", "a built-in vehicle name or a usable .toml path",
+                    f"{text[:80]}{'...' if len(text) > 80 else ''} ({exc.strerror})") from None
     raise _fail(
         "vehicle", f"a built-in vehicle name ({', '.join(available_vehicles())}) or a .toml path",
         str(name_or_path),

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import float_array, short_repr
 from mpc_parafoil._wind_common import (
     _DIRECTION,
     _SPEED,
@@ -344,11 +345,10 @@ class OneMinusCosineGust(WindField):
     def __post_init__(self) -> None:
         _validate(self, {"start": (">= 0 s", lambda v: v >= 0.0),
                          "length_s": ("> 0 s", lambda v: v > 0.0)})
-        try:
-            a = np.asarray(self.amplitude, dtype=float)
-        except (TypeError, ValueError) as exc:
+        a = float_array(self.amplitude)
+        if a is None:
             raise WindError(f"OneMinusCosineGust.amplitude: expected 3 finite north-east-up "
-                            f"components in m/s, got {self.amplitude!r}") from exc
+                            f"components in m/s, got {short_repr(self.amplitude)}")
         if a.shape != (3,) or not np.all(np.isfinite(a)):
             raise WindError(f"OneMinusCosineGust.amplitude: expected 3 finite north-east-up "
                             f"components in m/s, got {np.asarray(self.amplitude).tolist()}")

@@ -92,7 +92,8 @@ def load_settings(controller: str, path: Path | None) -> Any:
         return cls()
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # TOMLDecodeError is a ValueError
+        # (so is a too-long integer literal)
         raise CodegenError(f"--settings {path}: expected a readable TOML file, got {exc}"
                            ) from exc
     table = data.get(controller, data)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mpc_parafoil._checks import is_finite, short_repr
 from mpc_parafoil.control.base import SolveStatus, StepResult
 from mpc_parafoil.errors import SolverError
 
@@ -49,9 +50,9 @@ class GlideSlopeSettings:
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "trim_brake", "min_brake", "max_brake"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
+            if not (is_finite(value) and value >= 0.0):
                 raise SolverError(f"GlideSlopeSettings.{name}: expected a finite value >= 0, "
-                                  f"got {value!r}")
+                                  f"got {short_repr(value)}")
         if not self.min_brake <= self.trim_brake <= self.max_brake <= 1.0:
             raise SolverError(
                 f"GlideSlopeSettings: expected 0 <= min_brake <= trim_brake <= max_brake <= 1, "

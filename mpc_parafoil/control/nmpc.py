@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -68,6 +69,7 @@ import numpy.typing as npt
 import osqp
 import scipy.sparse as sp
 
+from mpc_parafoil._checks import is_finite, is_integer, short_repr
 from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.errors import SolverError
@@ -197,43 +199,50 @@ class NMPCSettings:
     compile: bool = True
 
     def __post_init__(self) -> None:
-        checks = {
-            "dt": self.dt > 0.0, "horizon": self.horizon >= 1 and isinstance(self.horizon, int),
-            "substeps": isinstance(self.substeps, int) and self.substeps >= 0,
-            "q_along": self.q_along >= 0, "q_cross": self.q_cross >= 0,
-            "q_alt": self.q_alt >= 0, "q_heading": self.q_heading >= 0,
-            "r_ds": self.r_ds > 0, "r_da": self.r_da >= 0, "r_rate_ds": self.r_rate_ds >= 0,
-            "r_rate_da": self.r_rate_da >= 0, "terminal_weight": self.terminal_weight >= 0,
-            "ds_min": 0.0 <= self.ds_min < 1.0, "ds_max": self.ds_min < self.ds_max <= 1.0,
-            "da_max": 0.0 < self.da_max <= 1.0, "rate_ds": self.rate_ds > 0,
-            "rate_da": self.rate_da > 0, "phi_max": 0.0 < self.phi_max < math.pi / 2,
-            "v_min": self.v_min >= 0, "slack_l1": self.slack_l1 >= 0,
-            "slack_l2": self.slack_l2 > 0,
-            "design_brake": self.ds_min <= self.design_brake <= self.ds_max,
-            "max_iter": isinstance(self.max_iter, int) and self.max_iter >= 1,
-            "time_limit": self.time_limit >= 0, "kkt_tol": self.kkt_tol > 0,
-            "step_tol": self.step_tol > 0,
-            "qp_max_iter": isinstance(self.qp_max_iter, int) and self.qp_max_iter >= 1,
-            "qp_eps": self.qp_eps > 0,
+        ints = ("horizon", "substeps", "max_iter", "qp_max_iter")
+        checks: dict[str, tuple[str, Callable[[Any], bool]]] = {
+            "dt": ("> 0 s", lambda v: v > 0.0), "horizon": ("an integer >= 1", lambda v: v >= 1),
+            "substeps": ("an integer >= 0", lambda v: v >= 0),
+            "q_along": (">= 0", lambda v: v >= 0), "q_cross": (">= 0", lambda v: v >= 0),
+            "q_alt": (">= 0", lambda v: v >= 0), "q_heading": (">= 0", lambda v: v >= 0),
+            "r_ds": ("> 0", lambda v: v > 0), "r_da": (">= 0", lambda v: v >= 0),
+            "r_rate_ds": (">= 0", lambda v: v >= 0), "r_rate_da": (">= 0", lambda v: v >= 0),
+            "terminal_weight": (">= 0", lambda v: v >= 0),
+            "ds_min": ("in [0, 1)", lambda v: 0.0 <= v < 1.0),
+            "ds_max": ("in (ds_min, 1]", lambda v: self.ds_min < v <= 1.0),
+            "da_max": ("in (0, 1]", lambda v: 0.0 < v <= 1.0),
+            "rate_ds": ("> 0 1/s", lambda v: v > 0), "rate_da": ("> 0 1/s", lambda v: v > 0),
+            "phi_max": ("in (0, pi/2) rad", lambda v: 0.0 < v < math.pi / 2),
+            "v_min": (">= 0 m/s", lambda v: v >= 0), "slack_l1": (">= 0", lambda v: v >= 0),
+            "slack_l2": ("> 0", lambda v: v > 0),
+            "design_brake": ("in [ds_min, ds_max]",
+                             lambda v: self.ds_min <= v <= self.ds_max),
+            "max_iter": ("an integer >= 1", lambda v: v >= 1),
+            "time_limit": (">= 0 s", lambda v: v >= 0), "kkt_tol": ("> 0", lambda v: v > 0),
+            "step_tol": ("> 0", lambda v: v > 0),
+            "qp_max_iter": ("an integer >= 1", lambda v: v >= 1),
+            "qp_eps": ("> 0", lambda v: v > 0),
         }
-        for name, ok in checks.items():
+        for name, (expected, ok) in checks.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or \
-                    not math.isfinite(value) or not ok:
+            good_type = is_integer(value) if name in ints else is_finite(value)
+            # the type first: a comparison of a string or an oversized integer would raise
+            if not good_type or not ok(value):
                 raise SolverError(f"NMPCSettings.{name}: expected a valid value "
-                                  f"(see the docstring), got {value!r}")
+                                  f"({expected}; see the docstring), got {short_repr(value)}")
         if self.r_da == 0.0 and self.r_rate_da == 0.0:
             raise SolverError("NMPCSettings: expected r_da or r_rate_da > 0 (a positive definite "
                               "Gauss-Newton Hessian in delta_a), got both 0")
-        if self.heading_error not in ("course", "heading"):
+        if not isinstance(self.heading_error, str) or \
+                self.heading_error not in ("course", "heading"):
             raise SolverError(f"NMPCSettings.heading_error: expected 'course' or 'heading', "
-                              f"got {self.heading_error!r}")
-        if self.solver not in ("rti", "sqp", "ipopt"):
+                              f"got {short_repr(self.heading_error)}")
+        if not isinstance(self.solver, str) or self.solver not in ("rti", "sqp", "ipopt"):
             raise SolverError(f"NMPCSettings.solver: expected 'rti', 'sqp' or 'ipopt', "
-                              f"got {self.solver!r}")
-        if self.qp_solver not in ("daqp", "osqp"):
+                              f"got {short_repr(self.solver)}")
+        if not isinstance(self.qp_solver, str) or self.qp_solver not in ("daqp", "osqp"):
             raise SolverError(f"NMPCSettings.qp_solver: expected 'daqp' or 'osqp', "
-                              f"got {self.qp_solver!r}")
+                              f"got {short_repr(self.qp_solver)}")
         if self.qp_polish is not None and not isinstance(self.qp_polish, bool):
             raise SolverError(f"NMPCSettings.qp_polish: expected a bool or None, "
                               f"got {self.qp_polish!r}")

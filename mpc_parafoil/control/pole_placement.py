@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -39,6 +40,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.signal
 
+from mpc_parafoil._checks import float_array, is_finite, short_repr
 from mpc_parafoil.control.base import SolveStatus, StepResult
 from mpc_parafoil.errors import ModelError, SolverError
 from mpc_parafoil.frames import dcm_body_from_ned
@@ -424,22 +426,24 @@ class PolePlacementSettings:
     rank_tol: float = 1e-10
 
     def __post_init__(self) -> None:
-        checks = {
-            "dt": self.dt > 0.0, "design_brake": 0.0 <= self.design_brake <= 1.0,
-            "bandwidth": self.bandwidth > 0.0, "damping": 0.0 < self.damping <= 1.0,
-            "keep_damping": 0.0 <= self.keep_damping <= 1.0,
-            "back_calculation_gain": 0.0 < self.back_calculation_gain * self.dt <= 1.0,
-            "rank_tol": 0.0 < self.rank_tol < 1.0,
+        checks: dict[str, tuple[str, Callable[[Any], bool]]] = {
+            "dt": ("> 0 s", lambda v: v > 0.0),
+            "design_brake": ("in [0, 1]", lambda v: 0.0 <= v <= 1.0),
+            "bandwidth": ("> 0 rad/s", lambda v: v > 0.0),
+            "damping": ("in (0, 1]", lambda v: 0.0 < v <= 1.0),
+            "keep_damping": ("in [0, 1]", lambda v: 0.0 <= v <= 1.0),
+            "back_calculation_gain": ("in (0, 1/dt] 1/s",
+                                      lambda v: 0.0 < v * self.dt <= 1.0),
+            "rank_tol": ("in (0, 1)", lambda v: 0.0 < v < 1.0),
         }
-        for name, ok in checks.items():
+        for name, (expected, ok) in checks.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or \
-                    not math.isfinite(value) or not ok:
+            if not is_finite(value) or not ok(value):
                 raise SolverError(f"PolePlacementSettings.{name}: expected a valid value "
-                                  f"(see the docstring), got {value!r}")
+                                  f"({expected}; see the docstring), got {short_repr(value)}")
         for name, choices in (("structure", ("decoupled", "coupled")),
                               ("anti_windup", ("conditional", "back_calculation", "none"))):
-            if getattr(self, name) not in choices:
+            if not isinstance(getattr(self, name), str) or getattr(self, name) not in choices:
                 raise SolverError(f"PolePlacementSettings.{name}: expected one of "
                                   f"{list(choices)}, got {getattr(self, name)!r}")
         if not isinstance(self.wrap_heading, bool):
@@ -447,17 +451,18 @@ class PolePlacementSettings:
                               f"{self.wrap_heading!r}")
         if self.poles is not None:
             if not isinstance(self.poles, tuple) or not all(
-                    isinstance(p, int | float | complex) and not isinstance(p, bool)
-                    and np.isfinite(p) for p in self.poles):
+                    (isinstance(p, complex) and is_finite(p.real) and is_finite(p.imag))
+                    or is_finite(p) for p in self.poles):
                 raise SolverError(f"PolePlacementSettings.poles: expected a tuple of finite "
                                   f"numbers, 1/s, got {self.poles!r}")
-        lo, hi = np.asarray(self.u_lower, dtype=float), np.asarray(self.u_upper, dtype=float)
-        box_ok = (lo.shape == hi.shape == (2,) and bool(np.all(np.isfinite(lo)))
-                  and bool(np.all(np.isfinite(hi))) and bool(np.all(lo < hi)))
+        lo, hi = float_array(self.u_lower), float_array(self.u_upper)
+        box_ok = (lo is not None and hi is not None and lo.shape == hi.shape == (2,)
+                  and bool(np.all(np.isfinite(lo))) and bool(np.all(np.isfinite(hi)))
+                  and bool(np.all(lo < hi)))
         if not box_ok:
             raise SolverError(f"PolePlacementSettings.u_lower, u_upper: expected two finite "
-                              f"pairs with u_lower < u_upper, got {self.u_lower!r}, "
-                              f"{self.u_upper!r}")
+                              f"pairs with u_lower < u_upper, got {short_repr(self.u_lower)}, "
+                              f"{short_repr(self.u_upper)}")
 
 
 def _wrap(angle: float) -> float:

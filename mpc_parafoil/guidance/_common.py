@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import float_array, short_repr
 from mpc_parafoil.errors import GuidanceError
 
 Array = npt.NDArray[np.float64]
@@ -18,10 +19,10 @@ TWO_PI = 2.0 * math.pi
 
 
 def _vec3(name: str, value: Any) -> Array:
-    try:
-        v = np.array(value, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise GuidanceError(f"{name}: expected 3 numbers N, E, U, got {value!r}") from None
+    arr = float_array(value)
+    if arr is None:
+        raise GuidanceError(f"{name}: expected 3 numbers N, E, U, got {short_repr(value)}")
+    v = np.array(arr, dtype=float).ravel()
     if v.shape != (3,) or not np.all(np.isfinite(v)):
         raise GuidanceError(f"{name}: expected 3 finite values N, E, U, got {v.tolist()}")
     v.flags.writeable = False

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import float_array, is_finite, is_real, short_repr
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import _vec3
 from mpc_parafoil.polar import GlidePolar, TurnPerformance
@@ -102,17 +103,30 @@ class GlideEnvelope:
     max_turn_rate: float = 0.0
 
     def __post_init__(self) -> None:
-        n = np.size(self.delta_s)
-        for name in ("horizontal_speed", "sink_rate"):
-            arr = np.asarray(getattr(self, name), dtype=float)
-            if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-                raise GuidanceError(f"GlideEnvelope.{name}: expected {n} positive values, "
-                                    f"got {arr.tolist()}")
+        ds = float_array(self.delta_s)
+        if ds is None or ds.ndim != 1 or not np.all((ds >= 0.0) & (ds <= 1.0)):
+            raise GuidanceError(f"GlideEnvelope.delta_s: expected a (K,) array of symmetric "
+                                f"brake settings in [0, 1], got {short_repr(self.delta_s)}")
+        n = ds.size
         if n == 0:
-            raise GuidanceError("GlideEnvelope: expected at least one brake setting, got none")
-        if not self.min_turn_radius > 0.0:
+            raise GuidanceError("GlideEnvelope.delta_s: expected at least one brake setting, "
+                                "got none")
+        object.__setattr__(self, "delta_s", ds)
+        for name in ("horizontal_speed", "sink_rate"):
+            arr = float_array(getattr(self, name))
+            if arr is None or arr.shape != (n,) or not np.all(np.isfinite(arr)) \
+                    or np.any(arr <= 0):
+                raise GuidanceError(f"GlideEnvelope.{name}: expected {n} positive values (one "
+                                    f"per delta_s), got {short_repr(getattr(self, name))}")
+            object.__setattr__(self, name, arr)
+        radius = self.min_turn_radius
+        if not ((is_finite(radius) or (is_real(radius) and radius == math.inf))
+                and radius > 0.0):
             raise GuidanceError(f"GlideEnvelope.min_turn_radius: expected > 0 m, "
-                                f"got {self.min_turn_radius}")
+                                f"got {short_repr(radius)}")
+        if not (is_finite(self.max_turn_rate) and self.max_turn_rate >= 0.0):
+            raise GuidanceError(f"GlideEnvelope.max_turn_rate: expected a finite value >= 0 "
+                                f"rad/s, got {short_repr(self.max_turn_rate)}")
 
     @classmethod
     def from_polar(cls, polar: GlidePolar, turns: TurnPerformance | None = None

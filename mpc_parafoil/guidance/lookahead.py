@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import is_finite, short_repr
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import wind_triangle
 from mpc_parafoil.guidance.path import PathDatabase, PathPoint
@@ -115,13 +116,11 @@ class LookaheadSettings:
                                   ("min_lookahead_distance", 0.0, False),
                                   ("locate_altitude_window", 0.0, True)):
             value = getattr(self, name)
-            ok = (isinstance(value, int | float) and not isinstance(value, bool)
-                  and math.isfinite(value)) and (
-                value > low if strict else value >= low)
+            ok = is_finite(value) and (value > low if strict else value >= low)
             if not ok:
                 rel = ">" if strict else ">="
                 raise GuidanceError(f"LookaheadSettings.{name}: expected a finite value "
-                                    f"{rel} {low} m, got {value!r}")
+                                    f"{rel} {low} m, got {short_repr(value)}")
             object.__setattr__(self, name, float(value))
 
     def to_dict(self) -> dict[str, float]:

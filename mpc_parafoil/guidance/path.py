@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import float_array, is_finite, short_repr
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 
@@ -73,7 +74,11 @@ class PathDatabase:
     waypoints: Array
 
     def __post_init__(self) -> None:
-        wp = np.asarray(self.waypoints, dtype=float)
+        wp = float_array(self.waypoints)
+        if wp is None:
+            raise GuidanceError(f"waypoints: expected a (K >= 2, 3) array of numbers N, E, U in "
+                                f"m, got {short_repr(self.waypoints)}")
+        wp = wp.copy()  # never freeze the caller's array
         if wp.ndim != 2 or wp.shape[1] != 3 or wp.shape[0] < 2:
             raise GuidanceError(f"waypoints: expected a (K >= 2, 3) array of N, E, U in m, "
                                 f"got shape {wp.shape}")
@@ -102,14 +107,28 @@ class PathDatabase:
         segments : sequence of (start, end)
             Each a pair of ``[N, E, U]`` points, m.
         """
-        if len(segments) == 0:
+        try:
+            pairs = [tuple(pair) for pair in segments]
+        except TypeError:
+            raise GuidanceError(f"segments: expected a sequence of (start, end) pairs, got "
+                                f"{short_repr(segments)}") from None
+        if len(pairs) == 0:
             raise GuidanceError("segments: expected at least one (start, end) pair, got none")
-        points = [np.asarray(segments[0][0], dtype=float)]
-        for i, (start, end) in enumerate(segments):
-            a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+        points: list[Array] = []
+        for i, pair in enumerate(pairs):
+            ends = [float_array(e) for e in pair]
+            if len(ends) != 2:
+                raise GuidanceError(f"segment {i}: expected a (start, end) pair of [N, E, U] "
+                                    f"points in m, got {short_repr(pair)}")
+            a, b = ends
+            if a is None or b is None:
+                raise GuidanceError(f"segment {i}: expected two [N, E, U] points of numbers in "
+                                    f"m, got {short_repr(pair)}")
             if a.shape != (3,) or b.shape != (3,):
                 raise GuidanceError(f"segment {i}: expected two [N, E, U] points, got shapes "
                                     f"{a.shape} and {b.shape}")
+            if not points:
+                points.append(a)
             gap = float(np.linalg.norm(a - points[-1]))
             if i > 0 and gap > JOIN_TOL:
                 raise GuidanceError(
@@ -170,8 +189,9 @@ class PathDatabase:
         altitude : float
             m, up.
         """
-        if not math.isfinite(altitude):
-            raise GuidanceError(f"altitude: expected a finite value in m, got {altitude}")
+        if not is_finite(altitude):
+            raise GuidanceError(f"altitude: expected a finite value in m, got "
+                                f"{short_repr(altitude)}")
         h = float(np.clip(altitude, self.bottom, self.top))
         i = self.segment_at(h)
         a, b = self.waypoints[i], self.waypoints[i + 1]
@@ -189,8 +209,8 @@ class PathDatabase:
     def sample(self, spacing: float = 1.0) -> Array:
         """Points along the path every ``spacing`` metres of horizontal distance (and each
         waypoint), shape (M, 3)."""
-        if not spacing > 0.0:
-            raise GuidanceError(f"spacing: expected > 0 m, got {spacing}")
+        if not (is_finite(spacing) and spacing > 0.0):
+            raise GuidanceError(f"spacing: expected > 0 m, got {short_repr(spacing)}")
         out = [self.waypoints[:1]]
         for a, b, L in zip(self.waypoints[:-1], self.waypoints[1:], self.segment_lengths(),
                            strict=True):
@@ -207,9 +227,11 @@ class PathDatabase:
         position : (3,) array
             ``[N, E, U]``, m.
         """
-        p = np.asarray(position, dtype=float).ravel()
+        arr = float_array(position)
+        p = arr.ravel() if arr is not None else np.zeros(0)
         if p.size != 3 or not np.all(np.isfinite(p)):
-            raise GuidanceError(f"position: expected 3 finite values N, E, U in m, got {p}")
+            raise GuidanceError(f"position: expected 3 finite values N, E, U in m, got "
+                                f"{short_repr(position)}")
         best: tuple[float, int, float] | None = None
         a_all = self.waypoints[:-1, :2]
         d_all = np.diff(self.waypoints[:, :2], axis=0)

@@ -66,6 +66,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import is_finite, is_integer, short_repr
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import TWO_PI, Array, _deg, _t, _vec3
 from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
@@ -135,9 +136,9 @@ class PlannerSettings:
     release_run : float
         Straight run along the initial ground track before the first turn, m (default 15).
     polygon_sides : int
-        Chords per full circle (default 24, i.e. 15 deg each).
+        Chords per full circle, 8 to 720 (default 24, i.e. 15 deg each).
     max_loops : int
-        Most loiter loops searched (default 30).
+        Most loiter loops searched, 0 to 1000 (default 30).
     calm_wind : float
         Horizontal wind below which a ground target is approached straight in, m/s
         (default 0.25).
@@ -174,8 +175,10 @@ class PlannerSettings:
             "margin": ("in [0, 0.5)", lambda v: 0.0 <= v < 0.5),
             "turn_safety": ("a number >= 1", lambda v: v >= 1.0),
             "final_length": _POS, "window_overshoot": _POS, "facade_clearance": _NONNEG,
-            "release_run": _NONNEG, "polygon_sides": ("an integer >= 8", lambda v: v >= 8),
-            "max_loops": ("an integer >= 0", lambda v: v >= 0), "calm_wind": _NONNEG,
+            "release_run": _NONNEG,
+            "polygon_sides": ("an integer in [8, 720]", lambda v: 8 <= v <= 720),
+            "max_loops": ("an integer in [0, 1000]", lambda v: 0 <= v <= 1000),
+            "calm_wind": _NONNEG,
             "min_replan_interval": _NONNEG, "wind_change": _POS, "max_deviation": _POS,
             "rejoin_drop": _POS, "freeze_height": _NONNEG,
         }
@@ -183,11 +186,10 @@ class PlannerSettings:
             value = getattr(self, f.name)
             expected, ok = rules[f.name]
             integer = f.name in ("polygon_sides", "max_loops")
-            good_type = (isinstance(value, int) if integer else
-                         isinstance(value, int | float) and math.isfinite(value))
-            if isinstance(value, bool) or not good_type or not ok(value):
+            good_type = is_integer(value) if integer else is_finite(value)
+            if not good_type or not ok(value):
                 raise GuidanceError(f"PlannerSettings.{f.name}: expected {expected}, "
-                                    f"got {value!r}")
+                                    f"got {short_repr(value)}")
 
 
 # ---------------------------------------------------------------------------- turn radius
@@ -467,8 +469,7 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
     if not isinstance(envelope, GlideEnvelope):
         raise GuidanceError(f"envelope: expected a GlideEnvelope, got {type(envelope).__name__}")
     p0, w = _vec3("release_position", release_position), _vec3("wind", wind)
-    if not (isinstance(release_heading, int | float) and math.isfinite(release_heading)
-            and isinstance(time, int | float) and math.isfinite(time)):
+    if not (is_finite(release_heading) and is_finite(time)):
         raise GuidanceError(f"release_heading, time: expected finite numbers in rad and s, "
                             f"got {release_heading!r}, {time!r}")
     w_h, v_max = math.hypot(w[0], w[1]), float(envelope.horizontal_speed.max())

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import is_finite, short_repr
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import TWO_PI, Array, _n, _t, _vec3
 
@@ -40,9 +41,9 @@ class GroundTarget:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", _vec3("GroundTarget.position", self.position))
-        if self.final_track_deg is not None and not math.isfinite(self.final_track_deg):
+        if self.final_track_deg is not None and not is_finite(self.final_track_deg):
             raise GuidanceError(f"GroundTarget.final_track_deg: expected a finite angle in deg "
-                                f"or None, got {self.final_track_deg}")
+                                f"or None, got {short_repr(self.final_track_deg)}")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -100,14 +101,14 @@ class WindowTarget:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "centre", _vec3("WindowTarget.centre", self.centre))
-        if not math.isfinite(self.normal_deg):
+        if not is_finite(self.normal_deg):
             raise GuidanceError(f"WindowTarget.normal_deg: expected a finite angle in deg, "
-                                f"got {self.normal_deg}")
+                                f"got {short_repr(self.normal_deg)}")
         for name in ("width", "height"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
+            if not (is_finite(value) and value > 0.0):
                 raise GuidanceError(f"WindowTarget.{name}: expected a positive size in m, "
-                                    f"got {value}")
+                                    f"got {short_repr(value)}")
 
     @property
     def normal(self) -> Array:
