@@ -35,7 +35,7 @@ from mpc_parafoil.plots import (
 )
 from mpc_parafoil.polar import TurnPerformance, glide_polar, turn_performance
 from mpc_parafoil.simulate import release_state, simulate
-from mpc_parafoil.trajectory import Trajectory
+from mpc_parafoil.trajectory import FAILURE_STATUSES, Trajectory
 from mpc_parafoil.trim import trim
 from mpc_parafoil.vehicle import DEFAULT_VEHICLE, available_vehicles, load_vehicle
 from mpc_parafoil.wind import ConstantWind, wind_from_spec
@@ -415,7 +415,7 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
                         path=first.plan.path)
     rows = []
     for c, r in results.items():
-        row = {"controller": c, **r.metrics}
+        row = {"controller": c, **r.metrics, "end_reason": r.log.end_reason}
         rows.append({**{k: row[k] for k in _DROP_KEYS}, **row})
     summary: dict[str, Any] = {
         "scenario": {"vehicle": scenario.vehicle, "target": scenario.target,
@@ -455,6 +455,10 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
                                    r["miss_distance_m"], r["mean_solve_time_ms"],
                                    r["max_solve_time_ms"], r["saturation_fraction"],
                                    r["fallback_count"]] for r in rows], left=(0, 1))))
+    for res in rows:
+        if res["end"] in FAILURE_STATUSES:
+            print(f"  {res['controller']}: failed flight, {res['end']}: {res['end_reason']} "
+                  f"(no miss distance)")
     print(f"  wrote {len(outputs)} files to {out}")
     return EXIT_OK
 

@@ -334,7 +334,7 @@ def plot_comparison(
     """
     folder = _check_request(trajs, out_dir, prefix)
     caption = title if title is not None else " vs ".join(
-        label if t.status != "diverged" else f"{label} [diverged]" for label, t in trajs.items()
+        f"{label} [{t.status}]" if t.failed else label for label, t in trajs.items()
     )
     return _write_all(dict(trajs), folder, prefix, caption)
 

@@ -19,6 +19,21 @@ When controls do not depend on the state and the wind is constant, the run goes 
 With ``compile=True`` the compiled step, chunk and air-data functions are called through
 :class:`~mpc_parafoil.jit.NativeFunction` directly on preallocated numpy buffers (no conversion
 to ``casadi.DM``); the numbers are those of the same compiled library called through CasADi.
+
+Health checks (:meth:`Simulator.health`, ``docs/robustness.md``): every new sample is checked,
+and the first one that fails ends the run with its status, the trajectory stopping at the sample
+before it (the last good state):
+
+* ``diverged``: a non-finite state, a body velocity above :data:`DIVERGENCE_SPEED` or a body
+  rate above :data:`DIVERGENCE_RATE`;
+* ``pitch_singularity``: an Euler pitch angle (:data:`PITCH_STATES`) within
+  :data:`PITCH_MARGIN_DEG` of +-90 deg, where the 3-2-1 Euler rates are singular;
+* ``stall``: the canopy airspeed (``model.air_data``, in the held wind) below the stall
+  threshold, by default :data:`STALL_FRACTION` times the airspeed of the trimmed straight glide
+  at full symmetric brake (:func:`default_stall_airspeed`).
+
+The initial state must pass them (else :class:`~mpc_parafoil.errors.SimulationError`).
+:func:`simulate_batch` returns raw rectangular histories and checks nothing.
 """
 
 from __future__ import annotations
@@ -40,8 +55,13 @@ from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.trajectory import Trajectory
 
 __all__ = [
+    "PITCH_MARGIN_DEG",
+    "PITCH_STATES",
+    "STALL_FRACTION",
     "ControlSchedule",
+    "Health",
     "Simulator",
+    "default_stall_airspeed",
     "release_state",
     "simulate",
     "simulate_batch",
@@ -56,6 +76,16 @@ Method = Literal["rk4", "cvodes"]
 MAX_STEPS = 10_000_000
 DIVERGENCE_SPEED = 300.0  # m/s, any body velocity component: no parafoil flies this fast
 DIVERGENCE_RATE = 100.0  # rad/s, any body rate: a numerical blow-up, not a flight
+PITCH_MARGIN_DEG = 1.0
+"""deg: a pitch angle with ``|theta| >= 90 - PITCH_MARGIN_DEG`` ends the run
+(``pitch_singularity``); there ``1 / cos(theta)`` in the Euler rates exceeds 57."""
+PITCH_STATES: tuple[str, ...] = ("theta", "theta_p")
+"""The 3-2-1 Euler pitch angles among the formulations' states (``ninedof``: canopy and
+payload)."""
+STALL_FRACTION = 0.5
+"""Default stall threshold as a fraction of the airspeed of the trimmed straight glide at full
+symmetric brake, the slowest steady flight (the vehicle files give no stall speed)."""
+MIN_AIRSPEED = 0.1  # m/s: below this the air-data angles are undefined
 AIR_BLOCK = 1000  # samples per native call of the compiled air-data map
 _F64 = 8  # bytes per float64
 
@@ -74,6 +104,74 @@ def _compile(f: ca.Function) -> tuple[ca.Function, NativeFunction | None]:
     except CompileError:
         return ca.external(f.name(), str(lib)), None
     return nat.function, nat
+
+
+_STALL_CACHE: dict[tuple[Any, ...], tuple[float, str]] = {}
+
+
+def _stall_reference(model: ParafoilModel) -> tuple[float, str]:
+    """``(threshold m/s, how it was set)``, cached per vehicle, formulation and options."""
+    key = (model.vehicle, model.formulation, model.options)
+    if key not in _STALL_CACHE:
+        if len(_STALL_CACHE) >= 64:  # e.g. a study drawing vehicle masses: keep it small
+            _STALL_CACHE.clear()
+        from mpc_parafoil.errors import TrimError
+        from mpc_parafoil.trim import trim
+
+        found: tuple[float, str] = (0.0, "no stall check: no trimmed glide at full or zero brake")
+        for brake in (1.0, 0.0):
+            try:
+                v = trim(model, brake, 0.0).airspeed
+            except TrimError:
+                continue
+            found = (STALL_FRACTION * v, f"{STALL_FRACTION:g} x the {v:.3f} m/s trimmed glide at "
+                                         f"delta_s = {brake:g}")
+            break
+        _STALL_CACHE[key] = found
+    return _STALL_CACHE[key]
+
+
+def default_stall_airspeed(model: ParafoilModel) -> float:
+    """The default stall threshold of a model: :data:`STALL_FRACTION` times the airspeed of its
+    trimmed straight glide at full symmetric brake, m/s.
+
+    The trim is computed once per vehicle, formulation and options. When there is no trimmed
+    glide at full brake the one at zero brake is used, and when there is none at all (e.g.
+    ``seed6`` with the Munk moment, which diverges in pitch) the threshold is 0 (no stall check).
+
+    Parameters
+    ----------
+    model : ParafoilModel
+        The plant.
+
+    Returns
+    -------
+    float
+        Canopy airspeed, m/s.
+    """
+    return _stall_reference(model)[0]
+
+
+@dataclass(frozen=True)
+class Health:
+    """The outcome of the health checks of one state (:meth:`Simulator.health`).
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``, or the run-ending status: ``"diverged"``, ``"pitch_singularity"`` or
+        ``"stall"`` (checked in that order).
+    reason : str
+        What failed, with the numbers (empty when ``ok``).
+    """
+
+    status: str = "ok"
+    reason: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """Whether every check passed."""
+        return self.status == "ok"
 
 
 @dataclass(frozen=True)
@@ -229,6 +327,14 @@ class Simulator:
         virtual machine with ``compiled_ok = False`` when there is none).
     chunk : int
         Steps per native call on the fast path.
+    stall_airspeed : float, optional
+        Canopy airspeed below which a run ends as ``stall``, m/s; default
+        :func:`default_stall_airspeed`; 0 switches the check off.
+
+    Attributes
+    ----------
+    stall_airspeed : float
+        The stall threshold in use, m/s.
     """
 
     def __init__(
@@ -238,6 +344,7 @@ class Simulator:
         method: Method = "rk4",
         compile: bool = False,
         chunk: int = 500,
+        stall_airspeed: float | None = None,
     ) -> None:
         if not (np.isfinite(dt) and dt > 0.0):
             raise SimulationError(f"dt: expected a positive step in s, got {dt}")
@@ -245,6 +352,11 @@ class Simulator:
             raise SimulationError(f"method: expected 'rk4' or 'cvodes', got {method!r}")
         if chunk < 1:
             raise SimulationError(f"chunk: expected >= 1 steps, got {chunk}")
+        if stall_airspeed is not None and not (
+                isinstance(stall_airspeed, int | float) and not isinstance(stall_airspeed, bool)
+                and np.isfinite(stall_airspeed) and stall_airspeed >= 0.0):
+            raise SimulationError(f"stall_airspeed: expected a finite airspeed >= 0 m/s or None, "
+                                  f"got {stall_airspeed!r}")
         self.model = model
         self.dt = float(dt)
         self.method = method
@@ -253,7 +365,18 @@ class Simulator:
         # divergence is judged on the velocity and rate columns, found by their units
         self._speed_cols = [i for i, s in enumerate(model.state_units) if s == "m/s"]
         self._rate_cols = [i for i, s in enumerate(model.state_units) if s == "rad/s"]
+        self._pitch_cols = [model.state_names.index(n) for n in PITCH_STATES
+                            if n in model.state_names]
+        self._pitch_limit = float(np.deg2rad(90.0 - PITCH_MARGIN_DEG))
+        self._limits = [(np.array(cols), limit) for cols, limit in (
+            (self._speed_cols, DIVERGENCE_SPEED), (self._rate_cols, DIVERGENCE_RATE)) if cols]
+        if stall_airspeed is None:
+            self.stall_airspeed, self._stall_note = _stall_reference(model)
+        else:
+            self.stall_airspeed = float(stall_airspeed)
+            self._stall_note = "as given"
         self._air = model.air_data
+        self._air_maps: dict[int, ca.Function] = {}
         self._native_step: NativeFunction | None = None
         self._native_many: NativeFunction | None = None
         self._native_air: NativeFunction | None = None
@@ -325,11 +448,13 @@ class Simulator:
         if stop_altitude is not None and x0_[2] <= stop_altitude:
             raise SimulationError(f"x0 altitude: expected above the stop altitude "
                                   f"{stop_altitude} m, got {x0_[2]} m")
-        airspeed = model.air(x0_, np.zeros(3))[0]
-        if airspeed < 0.1:
-            raise SimulationError(f"x0: expected a canopy airspeed above 0.1 m/s, got {airspeed}")
         u_fn, sched = _control_function(controls, model)
         w_fn, w_const = wind_function(wind)
+        w0 = np.asarray(w_fn(0.0, x0_[:3]), dtype=float).ravel()
+        if w0.size != 3 or not np.all(np.isfinite(w0)):
+            raise SimulationError(f"wind at t=0.000 s: expected 3 finite values, got "
+                                  f"{w0.tolist()}")
+        self.check_initial(x0_, w0)
 
         rows = n_steps + 1
         if sched is not None and w_const is not None and self._many is not None:
@@ -341,15 +466,20 @@ class Simulator:
         X[0] = x0_
         times: Array = np.asarray(self.dt * np.arange(n_steps + 1), dtype=np.float64)
         if sched is not None and w_const is not None and self._many is not None:
-            k_end, status = self._run_chunks(
+            k_end, status, why = self._run_chunks(
                 self._many, X, U, W, times, sched, w_const, n_steps, stop_altitude
             )
         else:
-            k_end, status = self._run_steps(X, U, W, times, u_fn, w_fn, n_steps, stop_altitude)
+            k_end, status, why = self._run_steps(X, U, W, times, u_fn, w_fn, n_steps,
+                                                 stop_altitude)
         U[k_end], W[k_end] = U[k_end - 1], W[k_end - 1]
         if status in ("ground", "altitude"):
             X[k_end], times[k_end] = self._interpolate(X, times, k_end, stop_altitude)
-        elif status == "diverged":
+            reason = f"reached the stop altitude {stop_altitude:g} m at t = {times[k_end]:.3f} s"
+        elif status == "completed":
+            reason = f"reached t_final = {times[k_end]:.3f} s"
+        else:  # a failed health check: end at the last good sample
+            reason = f"{why} at t = {times[k_end]:.3f} s"
             k_end -= 1
         sl = slice(0, k_end + 1)
         X, U, W, times = X[sl].copy(), U[sl].copy(), W[sl].copy(), times[sl].copy()
@@ -361,6 +491,8 @@ class Simulator:
             "dt": self.dt,
             "method": self.method,
             "compiled": self.compiled_ok,
+            "stall_airspeed": self.stall_airspeed,
+            "reason": reason,
         }
         return Trajectory(t=times, x=X, u=U, wind=W, air=air, status=status, meta=meta,
                           state_names=model.state_names)
@@ -376,13 +508,14 @@ class Simulator:
         w_const: Array,
         n_steps: int,
         stop_altitude: float | None,
-    ) -> tuple[int, str]:
+    ) -> tuple[int, str, str]:
         """Time-only controls and constant wind: one call of the ``chunk``-step function per chunk.
 
         Fills ``X``, ``U``, ``W`` (``U[j] = sched(t_j)``, ``W[j] = w_const``) and returns
-        ``(k_end, status)``: the first sample that is non-finite or below ``stop_altitude``, or
-        ``n_steps``. The compiled path writes each chunk into ``X`` in place (rows past the last
-        step, present in ``X`` for that, repeat the last input, as the padding of the CasADi path).
+        ``(k_end, status, reason)``: the first sample that fails a health check or is below
+        ``stop_altitude``, or ``n_steps``. The compiled path writes each chunk into ``X`` in
+        place (rows past the last step, present in ``X`` for that, repeat the last input, as the
+        padding of the CasADi path).
         """
         c = self.chunk
         nat = self._native_many
@@ -407,10 +540,10 @@ class Simulator:
                 U[k : k + m] = u_blk[:m]
                 W[k : k + m] = w_const
                 X[k + 1 : k + 1 + m] = xs
-            end = self._first_event(X, range(k + 1, k + 1 + m), stop_altitude)
+            end = self._first_event(X, w_const, range(k + 1, k + 1 + m), stop_altitude)
             if end is not None:
                 return end
-        return n_steps, "completed"
+        return n_steps, "completed", ""
 
     def _run_steps(
         self,
@@ -422,8 +555,10 @@ class Simulator:
         w_fn: Callable[[float, Array], Array],
         n_steps: int,
         stop_altitude: float | None,
-    ) -> tuple[int, str]:
-        """State-dependent controls or varying wind: one step per call; returns ``(k_end, status)``.
+    ) -> tuple[int, str, str]:
+        """State-dependent controls or varying wind: one step per call; returns
+        ``(k_end, status, reason)``. Each new sample is checked in the wind at its own time and
+        place (computed once: it is also the wind held over the next step).
 
         The compiled step is called in place on the rows of ``X``, ``U`` and ``W``.
         """
@@ -433,34 +568,47 @@ class Simulator:
             dt1 = np.array([self.dt])
             x_at, u_at, w_at, dt_at = (int(a.ctypes.data) for a in (X, U, W, dt1))
             sx, su, sw = model.nx * _F64, model.nu * _F64, 3 * _F64
+
+        def wind_at(j: int) -> Array:
+            w_j = np.ravel(w_fn(float(times[j]), X[j, 0:3]))
+            if w_j.size != 3 or not np.all(np.isfinite(w_j)):
+                raise SimulationError(f"wind at t={times[j]:.3f} s: expected 3 finite "
+                                      f"values, got {w_j.tolist()}")
+            return w_j
+
+        W[0] = wind_at(0)
         for k in range(n_steps):
             u_k = u_fn(float(times[k]), X[k])
             if u_k.size != model.nu or not np.all(np.isfinite(u_k)):
                 raise SimulationError(f"controls at t={times[k]:.3f} s: expected "
                                       f"{model.nu} finite values, got {u_k.tolist()}")
             u_k = np.clip(u_k, model.input_lower, model.input_upper)
-            w_k = w_fn(float(times[k]), X[k, 0:3])
-            if w_k.size != 3 or not np.all(np.isfinite(w_k)):
-                raise SimulationError(f"wind at t={times[k]:.3f} s: expected 3 finite "
-                                      f"values, got {np.ravel(w_k).tolist()}")
-            U[k], W[k] = u_k, w_k
+            w_k = W[k].copy()
+            U[k] = u_k
             if nat is not None:
                 nat.call_addresses(
                     (x_at + k * sx, u_at + k * su, w_at + k * sw, dt_at), (x_at + (k + 1) * sx,)
                 )
             else:
                 X[k + 1] = self._one(X[k], u_k, w_k)
-            end = self._first_event(X, range(k + 1, k + 2), stop_altitude)
+            # no wind lookup at a non-finite position: the sample is diverged whatever the wind
+            W[k + 1] = wind_at(k + 1) if np.all(np.isfinite(X[k + 1, 0:3])) else w_k
+            end = self._first_event(X, W[k + 1], range(k + 1, k + 2), stop_altitude)
             if end is not None:
                 return end
-        return n_steps, "completed"
+        return n_steps, "completed", ""
 
     def _air_history(self, X: Array, W: Array) -> Array:
         """``(airspeed, alpha, beta)`` at every sample, ``(N, 3)``."""
         nat = self._native_air
         if nat is None:
+            n = len(X)
+            if n not in self._air_maps:
+                if len(self._air_maps) > 8:
+                    self._air_maps.clear()
+                self._air_maps[n] = self._air.map(n)
             return np.column_stack(
-                [np.asarray(v).ravel() for v in self._air.map(len(X))(X.T, W.T)]
+                [np.asarray(v).ravel() for v in self._air_maps[n](X.T, np.asarray(W).T)]
             )
         n = len(X)
         out = np.empty((3, -(-n // AIR_BLOCK) * AIR_BLOCK))
@@ -495,23 +643,129 @@ class Simulator:
                     bad |= np.abs(block[:, cols]).max(axis=1) > limit
         return np.asarray(bad, dtype=bool)
 
-    def _first_event(
-        self, X: Array, new: range, stop_altitude: float | None
-    ) -> tuple[int, str] | None:
-        block = X[new.start : new.stop]
-        bad = self.diverged(block)
-        below = (
-            block[:, 2] <= stop_altitude
-            if stop_altitude is not None
-            else np.zeros(len(block), bool)
-        )
-        hits = np.flatnonzero(bad | below)
-        if hits.size == 0:
+    def health(self, x: npt.ArrayLike, wind: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Health:
+        """The health checks of one state, in order: divergence (:meth:`diverged`), the pitch
+        singularity (``|theta| >= 90 deg - PITCH_MARGIN_DEG`` for every pitch angle of
+        :data:`PITCH_STATES` among the states), the stall (canopy airspeed below
+        :attr:`stall_airspeed`).
+
+        Parameters
+        ----------
+        x : (nx,) array
+            State of the model (SI units, rad); may be non-finite.
+        wind : (3,) array
+            Wind at the vehicle, north-east-up, m/s.
+
+        Returns
+        -------
+        Health
+            ``ok``, or the first failed check and its reason.
+        """
+        block = np.asarray(x, dtype=float).reshape(1, -1)
+        if block.shape[1] != self.model.nx:
+            raise SimulationError(f"x: expected {self.model.nx} elements, got {block.shape[1]}")
+        w = np.asarray(wind, dtype=float).ravel()
+        if w.size != 3 or not np.all(np.isfinite(w)):
+            raise SimulationError(f"wind: expected 3 finite values, m/s, got {w.tolist()}")
+        found = self._unhealthy(block, w)
+        return Health() if found is None else Health(found[1], found[2])
+
+    def check_initial(self, x0: npt.ArrayLike, wind: npt.ArrayLike = (0.0, 0.0, 0.0)) -> None:
+        """Raise unless ``x0`` can start a run: a canopy airspeed of at least 0.1 m/s and every
+        check of :meth:`health` passed.
+
+        Parameters
+        ----------
+        x0 : (nx,) array
+            Initial state (SI units, rad).
+        wind : (3,) array
+            Wind at the vehicle at release, north-east-up, m/s.
+
+        Raises
+        ------
+        SimulationError
+            Naming the failed check.
+        """
+        x0_, _, w_ = self.model.check_vectors(x0, np.zeros(self.model.nu), wind)
+        airspeed = float(self._air(x0_, w_)[0])
+        if airspeed < MIN_AIRSPEED:
+            raise SimulationError(f"x0: expected a canopy airspeed above {MIN_AIRSPEED} m/s, "
+                                  f"got {airspeed}")
+        h = self.health(x0_, w_)
+        if not h.ok:
+            raise SimulationError(f"x0: expected a state that passes the health checks, got "
+                                  f"{h.status}: {h.reason}")
+
+    def _unhealthy(self, block: Array, wind: Array) -> tuple[int, str, str] | None:
+        """The first row of ``block`` (M, nx) failing a health check, in the held wind (3,):
+        ``(row, status, reason)``, or None."""
+        if len(block) == 1 and self._row_ok(block[0], wind):
             return None
-        i = int(hits[0])
-        if bad[i]:
-            return new.start + i, "diverged"
-        return new.start + i, ("ground" if stop_altitude == 0.0 else "altitude")
+        with np.errstate(invalid="ignore", over="ignore"):
+            bad = self.diverged(block)
+            pitch = np.zeros(len(block), dtype=bool)
+            if self._pitch_cols:
+                pitch = np.abs(block[:, self._pitch_cols]).max(axis=1) >= self._pitch_limit
+            stall = np.zeros(len(block), dtype=bool)
+            if self.stall_airspeed > 0.0:
+                if len(block) == 1:  # one call of the Function, not of a map
+                    airspeed = np.array([float(self._air(block[0], wind)[0])])
+                else:
+                    winds = np.broadcast_to(wind, (len(block), 3))
+                    airspeed = self._air_history(block, winds)[:, 0]
+                stall = airspeed < self.stall_airspeed
+            hits = np.flatnonzero(bad | pitch | stall)
+            if hits.size == 0:
+                return None
+            i = int(hits[0])
+            x = block[i]
+            names = self.model.state_names
+            if bad[i]:
+                if not np.all(np.isfinite(x)):
+                    cols = [names[j] for j in np.flatnonzero(~np.isfinite(x))]
+                    return i, "diverged", f"non-finite state ({', '.join(cols)})"
+                over = [(abs(x[c]) / limit, c, limit, unit) for cols, limit, unit in (
+                    (self._speed_cols, DIVERGENCE_SPEED, "m/s"),
+                    (self._rate_cols, DIVERGENCE_RATE, "rad/s")) for c in cols]
+                _, j, limit, unit = max(over)  # the column furthest beyond its limit
+                return i, "diverged", (f"|{names[j]}| = {abs(x[j]):.4g} {unit} above "
+                                       f"{limit:g} {unit}")
+            if pitch[i]:
+                j = max(self._pitch_cols, key=lambda c: abs(x[c]))
+                return i, "pitch_singularity", (
+                    f"|{names[j]}| = {np.rad2deg(abs(x[j])):.3f} deg, within "
+                    f"{PITCH_MARGIN_DEG:g} deg of the Euler-angle singularity at 90 deg")
+            return i, "stall", (f"canopy airspeed {airspeed[i]:.3f} m/s below the stall "
+                                f"threshold {self.stall_airspeed:.3f} m/s ({self._stall_note})")
+
+    def _row_ok(self, x: Array, wind: Array) -> bool:
+        """The checks of :meth:`_unhealthy` for one finite-or-not state, fast when it passes."""
+        a = np.abs(x)
+        if not np.isfinite(a).all():
+            return False
+        for idx, limit in self._limits:
+            if a[idx].max() > limit:
+                return False
+        if self._pitch_cols and a[self._pitch_cols].max() >= self._pitch_limit:
+            return False
+        return self.stall_airspeed <= 0.0 or float(self._air(x, wind)[0]) >= self.stall_airspeed
+
+    def _first_event(
+        self, X: Array, wind: Array, new: range, stop_altitude: float | None
+    ) -> tuple[int, str, str] | None:
+        block = X[new.start : new.stop]
+        found = self._unhealthy(block, wind)
+        n_ok = len(block) if found is None else found[0]
+        below = (
+            np.flatnonzero(block[:n_ok, 2] <= stop_altitude)
+            if stop_altitude is not None
+            else np.zeros(0, dtype=int)
+        )
+        if below.size:
+            return new.start + int(below[0]), ("ground" if stop_altitude == 0.0 else "altitude"), ""
+        if found is None:
+            return None
+        return new.start + found[0], found[1], found[2]
 
     @staticmethod
     def _interpolate(
@@ -534,8 +788,9 @@ def simulate(
     stop_altitude: float | None = 0.0,
     method: Method = "rk4",
     compile: bool = False,
+    stall_airspeed: float | None = None,
 ) -> Trajectory:
-    """Simulate one flight: ``Simulator(model, dt, method, compile).run(...)``.
+    """Simulate one flight: ``Simulator(model, dt, method, compile, stall_airspeed=...).run(...)``.
 
     Parameters
     ----------
@@ -559,10 +814,14 @@ def simulate(
         Fixed-step RK4 or the adaptive reference integrator.
     compile : bool
         Compile the RK4 Functions to native code (falls back to CasADi's VM without a compiler).
+    stall_airspeed : float, optional
+        Stall threshold, m/s (default :func:`default_stall_airspeed`; 0: no stall check).
 
     Returns
     -------
     Trajectory
+        Ends at ``t_final``, at the stop altitude, or at the last good sample before a failed
+        health check (``status`` and ``meta["reason"]`` say which).
 
     Examples
     --------
@@ -572,7 +831,7 @@ def simulate(
     >>> traj.status
     'completed'
     """
-    sim = Simulator(model, dt=dt, method=method, compile=compile)
+    sim = Simulator(model, dt=dt, method=method, compile=compile, stall_airspeed=stall_airspeed)
     return sim.run(x0, controls, wind, t_final, stop_altitude)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -11,14 +12,18 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import float_array, short_repr
 from mpc_parafoil.errors import SimulationError
 from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES
 
-__all__ = ["AIR_NAMES", "STATUSES", "Trajectory"]
+__all__ = ["AIR_NAMES", "FAILURE_STATUSES", "STATUSES", "Trajectory"]
 
 AIR_NAMES: tuple[str, ...] = ("airspeed", "alpha", "beta")
 WIND_NAMES: tuple[str, ...] = ("wind_N", "wind_E", "wind_U")
-STATUSES: tuple[str, ...] = ("completed", "ground", "altitude", "diverged")
+FAILURE_STATUSES: tuple[str, ...] = ("diverged", "pitch_singularity", "stall")
+"""Ends of a run that are not a flight: the health checks of
+:meth:`mpc_parafoil.simulate.Simulator.health` (``docs/robustness.md``)."""
+STATUSES: tuple[str, ...] = ("completed", "ground", "altitude", *FAILURE_STATUSES)
 
 Array = npt.NDArray[np.float64]
 
@@ -41,11 +46,15 @@ class Trajectory:
         Canopy airspeed (m/s), angle of attack from the chord (rad) and sideslip (rad).
     status : str
         Why the run ended: ``completed`` (reached ``t_final``), ``ground`` / ``altitude``
-        (crossed the stop altitude; the last sample is interpolated onto it) or ``diverged``
-        (a non-finite state, a body velocity above 300 m/s or a body rate above 100 rad/s; the
-        trajectory ends at the last sample before that).
+        (crossed the stop altitude; the last sample is interpolated onto it), or one of
+        :data:`FAILURE_STATUSES`, a failed health check: ``diverged`` (a non-finite state, a
+        body velocity above 300 m/s or a body rate above 100 rad/s), ``pitch_singularity``
+        (an Euler pitch angle within 1 deg of +-90 deg) or ``stall`` (canopy airspeed below
+        the simulator's stall threshold); the trajectory then ends at the last sample that
+        passed the checks (finite, never the failing one).
     meta : dict
-        Vehicle, formulation, step and method, for the record.
+        Vehicle, formulation, step and method, for the record; ``reason`` says in words why
+        the run ended (see :attr:`reason`).
     state_names : tuple of str
         Names of the columns of ``x``: the model's (default the ``rigid6``
         :data:`~mpc_parafoil.model.STATE_NAMES`; ``ninedof`` has 18). The first twelve of every
@@ -63,6 +72,16 @@ class Trajectory:
     state_names: tuple[str, ...] = STATE_NAMES
 
     def __post_init__(self) -> None:
+        for name in ("t", "x", "u", "wind", "air"):
+            arr = float_array(getattr(self, name))
+            if arr is None or arr.ndim != (1 if name == "t" else 2):
+                raise SimulationError(f"Trajectory.{name}: expected a "
+                                      f"{'1' if name == 't' else '2'}-D array of numbers, got "
+                                      f"{short_repr(getattr(self, name))}")
+            object.__setattr__(self, name, arr)
+        if not isinstance(self.meta, dict):
+            raise SimulationError(f"Trajectory.meta: expected a dict, got "
+                                  f"{short_repr(self.meta)}")
         names = tuple(str(s) for s in self.state_names)
         if names[:12] != STATE_NAMES or len(set(names)) != len(names):
             raise SimulationError(f"Trajectory.state_names: expected distinct names starting "
@@ -80,6 +99,16 @@ class Trajectory:
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
+
+    @property
+    def reason(self) -> str:
+        """Why the run ended, in words (``meta["reason"]``; empty for older files)."""
+        return str(self.meta.get("reason", ""))
+
+    @property
+    def failed(self) -> bool:
+        """Whether the run ended on a failed health check (:data:`FAILURE_STATUSES`)."""
+        return self.status in FAILURE_STATUSES
 
     def state(self, name: str) -> Array:
         """One state's time history by name."""
@@ -144,14 +173,18 @@ class Trajectory:
     @classmethod
     def from_npz(cls, path: str | Path) -> Trajectory:
         """Load a trajectory written by :meth:`to_npz` (files without names are ``rigid6``)."""
-        with np.load(Path(path), allow_pickle=False) as data:
-            names = (tuple(str(s) for s in data["state_names"]) if "state_names" in data.files
-                     else STATE_NAMES)
-            return cls(
-                t=data["t"], x=data["x"], u=data["u"], wind=data["wind"], air=data["air"],
-                status=str(data["status"]), meta=json.loads(str(data["meta"])),
-                state_names=names,
-            )
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                names = (tuple(str(s) for s in data["state_names"])
+                         if "state_names" in data.files else STATE_NAMES)
+                fields = {"t": data["t"], "x": data["x"], "u": data["u"],
+                          "wind": data["wind"], "air": data["air"],
+                          "status": str(data["status"]), "meta": json.loads(str(data["meta"]))}
+        except (OSError, ValueError, KeyError, EOFError, AttributeError,
+                zipfile.BadZipFile) as exc:  # not a file of to_npz (ValueError: also JSON)
+            raise SimulationError(f"{path}: expected a trajectory .npz written by to_npz, got "
+                                  f"{type(exc).__name__}: {exc}") from exc
+        return cls(**fields, state_names=names)
 
     def to_csv(self, path: str | Path) -> Path:
         """Save as CSV with a header row of column names; metadata in a leading ``#`` line."""
@@ -168,15 +201,22 @@ class Trajectory:
     def from_csv(cls, path: str | Path) -> Trajectory:
         """Load a trajectory written by :meth:`to_csv` (values round-trip exactly)."""
         path = Path(path)
-        with path.open(encoding="utf-8") as fh:
-            first = fh.readline()
-            if not first.startswith("# "):
-                raise SimulationError(
-                    f"{path}: expected a '# {{...}}' metadata line, got {first!r}"
-                )
-            meta = json.loads(first[2:])
-            header = next(csv.reader([fh.readline()]))
-            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+        try:
+            with path.open(encoding="utf-8") as fh:
+                first = fh.readline()
+                if not first.startswith("# "):
+                    raise SimulationError(
+                        f"{path}: expected a '# {{...}}' metadata line, got {first!r}"
+                    )
+                meta = json.loads(first[2:])
+                header = next(csv.reader([fh.readline()]))
+                data = np.loadtxt(fh, delimiter=",", ndmin=2)
+        except (OSError, ValueError) as exc:  # also not UTF-8, bad JSON, a non-number cell
+            raise SimulationError(f"{path}: expected a trajectory CSV written by to_csv, got "
+                                  f"{type(exc).__name__}: {exc}") from exc
+        if not isinstance(meta, dict):
+            raise SimulationError(f"{path}: expected a '# {{...}}' metadata object, got "
+                                  f"{short_repr(meta)}")
         tail = [*INPUT_NAMES, *WIND_NAMES, *AIR_NAMES]
         names = tuple(header[1:len(header) - len(tail)])
         expected = ["t", *(names if names[:12] == STATE_NAMES else STATE_NAMES), *tail]

@@ -1,6 +1,9 @@
-"""Shared fixtures: vehicles, models and the seed's release state."""
+"""Shared fixtures: vehicles, models, the seed's release state, and the tiny study."""
 
 from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -34,3 +37,22 @@ def seed6(seed_vehicle: Vehicle) -> ParafoilModel:
 def x_release() -> np.ndarray:
     """The seed's release state (U = 7, W = 2 m/s) at 500 m."""
     return release_state(500.0)
+
+
+@pytest.fixture(scope="session")
+def tiny_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The tiny study of ``tests/study_helpers.py`` (two cells, two controllers) as a file."""
+    from study_helpers import TINY
+
+    path = tmp_path_factory.mktemp("study") / "tiny.toml"
+    path.write_text(TINY, encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="session")
+def tiny_reference(tiny_file: Path) -> Any:
+    """The tiny study flown serially in this process, with figures, into ``serial/`` beside
+    its file (a ``StudyResult``). Tests compare against it; they must not write into it."""
+    from mpc_parafoil.montecarlo.runner import run_study
+
+    return run_study(tiny_file, tiny_file.parent / "serial", command="test serial")

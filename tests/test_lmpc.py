@@ -108,7 +108,9 @@ def test_vector_validation(mpc) -> None:
     with pytest.raises(SolverError, match=r"psi_ref: expected 10 finite headings"):
         mpc.solve(np.zeros(4), np.zeros(3))
     with pytest.raises(SolverError, match=r"x0: expected 4 finite values"):
-        mpc.solve(np.full(4, np.nan), np.zeros(10))
+        mpc.solve(np.zeros(3), np.zeros(10))
+    # non-finite values are not a usage error: the step falls back (tests/test_budgets.py)
+    assert mpc.solve(np.full(4, np.nan), np.zeros(10)).status is SolveStatus.FAILED
 
 
 def test_heading_step_on_the_nonlinear_model_has_no_steady_error(rigid6: ParafoilModel) -> None:

@@ -34,7 +34,7 @@ def test_munk_moment_makes_pitch_diverge(seed_vehicle: Vehicle, x_release: np.nd
     model = build_model(seed_vehicle, "seed6", ModelOptions(munk_moment=True))
     traj = simulate(model, x_release, (0.0, 0.0), t_final=20.0, dt=0.01)
     theta = np.rad2deg(traj.x[:, 4])
-    assert traj.status == "diverged" or np.max(np.abs(theta)) > 90.0, (
+    assert traj.status in ("diverged", "pitch_singularity") or np.max(np.abs(theta)) > 90.0, (
         f"expected the pitch to diverge, max |theta| = {np.max(np.abs(theta)):.1f} deg"
     )
     baseline = _glide(build_model(seed_vehicle, "seed6"), x_release, 20.0)

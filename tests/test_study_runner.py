@@ -11,40 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from study_helpers import TINY
 
 from mpc_parafoil.errors import StudyError
 from mpc_parafoil.montecarlo.command import main
 from mpc_parafoil.montecarlo.executors import open_executor
 from mpc_parafoil.montecarlo.runner import StudyResult, run_study
 from mpc_parafoil.montecarlo.schema import load_study
-
-# Two cells: 65 m out is flown, 200 m out from 30 m up is beyond reach (the planner refuses).
-TINY = """
-[study]
-name = "tiny"
-description = "Two controllers, one flown cell, one refused cell."
-seed = 7
-n = 1
-
-[scenario]
-release_height = 30.0
-dispersion = 2.0
-
-[[controllers]]
-label = "mpc"
-kind = "lmpc"
-settings = { dt = 0.5, horizon = 6 }
-
-[[controllers]]
-label = "pp"
-kind = "pp"
-
-[grid]
-release_distance = [65.0, 200.0]
-
-[sample]
-wind_from_rel_deg = [-90.0, 90.0]
-"""
 
 SIMULATE = """
 [study]
@@ -77,16 +50,9 @@ inputs = [[0.0, 1.0, 0.0]]
 
 
 @pytest.fixture(scope="module")
-def tiny_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    path = tmp_path_factory.mktemp("study") / "tiny.toml"
-    path.write_text(TINY, encoding="utf-8")
-    return path
-
-
-@pytest.fixture(scope="module")
-def reference(tiny_file: Path) -> StudyResult:
-    """The tiny study flown serially in this process, with figures."""
-    return run_study(tiny_file, tiny_file.parent / "serial", command="test serial")
+def reference(tiny_reference: StudyResult) -> StudyResult:
+    """The tiny study flown serially in this process, with figures (tests/conftest.py)."""
+    return tiny_reference
 
 
 def test_reference_outputs(reference: StudyResult) -> None:

@@ -17,15 +17,25 @@ warm-started from the shifted previous solution. The same QP can be handed to an
 :mod:`qpsolvers` backend, and the unconstrained problem has the closed-form solution of
 Slegers and Costello (condensed least squares), for comparison.
 
-When OSQP does not return a solution (status other than solved / solved-inaccurate), the
-controller applies the previous plan shifted by one step and, when none is left, the safe
-command ``delta_a = 0`` (straight glide); both are counted.
+Budgets and fallbacks (``docs/robustness.md``). Every step runs OSQP within an iteration budget
+(``max_iter``) and a wall-time budget (``time_limit``, OSQP's own clock over the vector update
+and the iterations; 0: none), from the settings or given to that step
+(``solve(..., max_iter=, time_limit=)``). The first step's time budget is not charged with the
+constructor's factorization. When a step gives no usable solution - OSQP out of iterations
+(``MAX_ITER``) or time (``TIME_LIMIT``), an infeasible QP (``INFEASIBLE``, e.g. the last input
+further outside ``|delta_a| <= da_max`` than one rate step can bring back), any other OSQP
+failure or a non-finite solution (``FAILED``), or non-finite numbers in the state, the
+references or the last input (``FAILED``; OSQP is not called) - the controller applies the
+previous plan shifted by one step (``Fallback.SHIFTED_PLAN``) and, when none is left, the safe
+command ``delta_a = 0``, a straight glide (``Fallback.SAFE_COMMAND``); every fallback is
+counted in ``fallbacks``. Wrong shapes raise :class:`~mpc_parafoil.errors.SolverError`.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,6 +44,7 @@ import numpy.typing as npt
 import osqp
 import scipy.sparse as sp
 
+from mpc_parafoil._checks import is_finite, is_integer, short_repr
 from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.linearize import LinearModel, lateral_model, linearize
@@ -44,6 +55,7 @@ __all__ = ["LinearMPC", "LinearMPCSettings"]
 
 Array = npt.NDArray[np.float64]
 NX = 4  # [phi, psi, p, r]
+_NO_TIME_LIMIT = 1e10  # s: OSQP's "no time limit"
 
 _STATUS = {
     "solved": SolveStatus.SOLVED,
@@ -86,9 +98,9 @@ class LinearMPCSettings:
     eps_abs, eps_rel : float
         OSQP tolerances.
     max_iter : int
-        OSQP iteration budget per step.
+        OSQP iteration budget per step (a step may be given another).
     time_limit : float
-        OSQP wall-time budget per step, s (0: none).
+        OSQP wall-time budget per step, s (0: none; a step may be given another).
     """
 
     dt: float = 1.0
@@ -107,21 +119,25 @@ class LinearMPCSettings:
     time_limit: float = 0.0
 
     def __post_init__(self) -> None:
-        checks = {
-            "dt": self.dt > 0.0, "horizon": self.horizon >= 1, "q_heading": self.q_heading > 0,
-            "q_roll": self.q_roll >= 0, "r_input": self.r_input >= 0,
-            "r_rate": self.r_rate >= 0, "terminal_weight": self.terminal_weight >= 0,
-            "da_max": 0.0 < self.da_max <= 1.0, "rate_max": self.rate_max > 0.0,
-            "design_brake": 0.0 <= self.design_brake <= 1.0, "eps_abs": self.eps_abs > 0,
-            "eps_rel": self.eps_rel >= 0, "max_iter": self.max_iter >= 1,
-            "time_limit": self.time_limit >= 0,
+        checks: dict[str, tuple[str, Callable[[Any], bool]]] = {
+            "dt": ("> 0 s", lambda v: v > 0.0), "horizon": ("an integer >= 1", lambda v: v >= 1),
+            "q_heading": ("> 0", lambda v: v > 0), "q_roll": (">= 0", lambda v: v >= 0),
+            "r_input": (">= 0", lambda v: v >= 0), "r_rate": (">= 0", lambda v: v >= 0),
+            "terminal_weight": (">= 0", lambda v: v >= 0),
+            "da_max": ("in (0, 1]", lambda v: 0.0 < v <= 1.0),
+            "rate_max": ("> 0 1/s", lambda v: v > 0.0),
+            "design_brake": ("in [0, 1]", lambda v: 0.0 <= v <= 1.0),
+            "eps_abs": ("> 0", lambda v: v > 0), "eps_rel": (">= 0", lambda v: v >= 0),
+            "max_iter": ("an integer >= 1", lambda v: v >= 1),
+            "time_limit": (">= 0 s", lambda v: v >= 0),
         }
-        for name, ok in checks.items():
+        for name, (expected, ok) in checks.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or \
-                    not math.isfinite(value) or not ok:
+            good_type = is_integer(value) if name in ("horizon", "max_iter") else \
+                is_finite(value)
+            if not good_type or not ok(value):
                 raise SolverError(f"LinearMPCSettings.{name}: expected a valid value "
-                                  f"(see the docstring), got {value!r}")
+                                  f"({expected}; see the docstring), got {short_repr(value)}")
         if self.r_input == 0.0 and self.r_rate == 0.0:
             raise SolverError("LinearMPCSettings: expected r_input or r_rate > 0 (a strictly "
                               "convex QP), got both 0")
@@ -208,11 +224,23 @@ class LinearMPC:
             self._solver.setup(
                 self.P, np.zeros(nz), self.A, self._l, self._u, verbose=False,
                 eps_abs=s.eps_abs, eps_rel=s.eps_rel, max_iter=s.max_iter,
-                time_limit=s.time_limit if s.time_limit > 0 else 1e10,
-                warm_starting=True, polishing=True,
+                time_limit=_NO_TIME_LIMIT, warm_starting=True, polishing=True,
             )
+            # OSQP charges its first solve with the setup time: solve the zero problem once (its
+            # solution is z = 0) so that the first step's budget is the step's own
+            self._solver.solve(raise_error=False)
+            self._solver.warm_start(x=np.zeros(nz), y=np.zeros(self.A.shape[0]))
+            self._budget = (s.max_iter, _NO_TIME_LIMIT)
+            self._set_budget(s.max_iter, s.time_limit)
         except Exception as exc:  # OSQP raises its own exception types
             raise SolverError(f"OSQP setup: expected success, got {exc!r}") from exc
+
+    def _set_budget(self, max_iter: int, time_limit: float) -> None:
+        """Give OSQP this iteration and time budget (0 s: none) unless it already has it."""
+        budget = (int(max_iter), float(time_limit) if time_limit > 0 else _NO_TIME_LIMIT)
+        if budget != self._budget:
+            self._solver.update_settings(max_iter=budget[0], time_limit=budget[1])
+            self._budget = budget
 
     def qp_vectors(self, x0: npt.ArrayLike, psi_ref: npt.ArrayLike, u_prev: float
                    ) -> tuple[Array, Array, Array]:
@@ -251,8 +279,8 @@ class LinearMPC:
         return q, l, u
 
     # ------------------------------------------------------------------ solving
-    def solve(self, x0: npt.ArrayLike, psi_ref: npt.ArrayLike, u_prev: float = 0.0
-              ) -> StepResult:
+    def solve(self, x0: npt.ArrayLike, psi_ref: npt.ArrayLike, u_prev: float = 0.0, *,
+              max_iter: int | None = None, time_limit: float | None = None) -> StepResult:
         """One MPC step: update the QP, solve warm-started, return the first input.
 
         Parameters
@@ -263,18 +291,48 @@ class LinearMPC:
             Desired heading at steps 1..N, rad.
         u_prev : float
             ``delta_a`` applied over the last step.
+        max_iter : int, optional
+            OSQP iteration budget of this step (default ``settings.max_iter``).
+        time_limit : float, optional
+            OSQP wall-time budget of this step, s, 0 for none (default ``settings.time_limit``).
+
+        Returns
+        -------
+        StepResult
+            ``u = [delta_a]``; on a fallback (module docstring) ``fallback`` says which and
+            ``info`` holds ``osqp_status`` or ``reason``.
+
+        Raises
+        ------
+        SolverError
+            If an argument has the wrong shape or a budget is invalid (non-finite values give
+            a fallback instead).
         """
-        q, l, u = self.qp_vectors(x0, psi_ref, u_prev)
         s = self.settings
         t0 = time.perf_counter()
+        budget_iter = s.max_iter if max_iter is None else max_iter
+        budget_time = s.time_limit if time_limit is None else time_limit
+        if not (is_integer(budget_iter) and budget_iter >= 1):
+            raise SolverError(f"max_iter: expected an integer >= 1, got {short_repr(max_iter)}")
+        if not (is_finite(budget_time) and budget_time >= 0.0):
+            raise SolverError(f"time_limit: expected a finite time >= 0 s, got "
+                              f"{short_repr(time_limit)}")
+        x0_ = np.asarray(x0, dtype=float).ravel()
+        ref = np.asarray(psi_ref, dtype=float).ravel()
+        if x0_.size == NX and ref.size == s.horizon and not (
+                np.all(np.isfinite(x0_)) and np.all(np.isfinite(ref))
+                and math.isfinite(u_prev)):
+            return self._fallback(SolveStatus.FAILED, t0, 0, {"reason": "non-finite input"})
+        q, l, u = self.qp_vectors(x0_, ref, u_prev)
+        self._set_budget(int(budget_iter), float(budget_time))
         self._solver.update(q=q, l=l, u=u)
         if self._z is not None:
             self._solver.warm_start(x=self._shifted(self._z))
         res = self._solver.solve(raise_error=False)
         elapsed = time.perf_counter() - t0
         status = _STATUS.get(res.info.status, SolveStatus.FAILED)
-        if status in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE) and \
-                np.all(np.isfinite(res.x)):
+        usable = status in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE)
+        if usable and res.x is not None and np.all(np.isfinite(res.x)):
             z = np.asarray(res.x, dtype=float)
             self._z = z
             plan = z[self._iu:].copy()
@@ -285,13 +343,19 @@ class LinearMPC:
                 primal_residual=float(res.info.prim_res), dual_residual=float(res.info.dual_res),
                 plan=plan[:, None], predicted=z[:self._iu].reshape(s.horizon, NX),
             )
+        return self._fallback(SolveStatus.FAILED if usable else status, t0,
+                              int(res.info.iter), {"osqp_status": res.info.status})
+
+    def _fallback(self, status: SolveStatus, t0: float, iterations: int, info: dict[str, Any]
+                  ) -> StepResult:
+        """The documented fallback (module docstring), counted."""
         self.fallbacks += 1
         self._z = None
         self._plan, u_arr, kind = shift_plan(self._plan, 0.0)
         u_fb = float(u_arr)
-        return StepResult(u=np.array([u_fb]), status=status, fallback=kind, solve_time=elapsed,
-                          iterations=int(res.info.iter), plan=np.array([[u_fb]]),
-                          info={"osqp_status": res.info.status})
+        return StepResult(u=np.array([u_fb]), status=status, fallback=kind,
+                          solve_time=time.perf_counter() - t0, iterations=iterations,
+                          plan=np.array([[u_fb]]), info=info)
 
     def _shifted(self, z: Array) -> Array:
         s = self.settings

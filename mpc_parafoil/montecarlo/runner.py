@@ -209,15 +209,23 @@ def run_study(
                    desc=study.name, dynamic_ncols=True)
     pool = executor if executor is not None else SerialExecutor()
     futures: dict[Future[dict[str, Any]], DropTask] = {}
+
+    def record(fut: Future[dict[str, Any]], task: DropTask) -> None:
+        journal.append(_full_row(task, fut.result(), kinds))
+        if bar is not None:
+            bar.update(1)
+        elif callable(progress):
+            progress(len(journal.rows), len(tasks))
+
     try:
-        futures = {pool.submit(run_task, t): t for t in todo}
-        for fut in as_completed(futures):
-            task = futures[fut]
-            journal.append(_full_row(task, fut.result(), kinds))
-            if bar is not None:
-                bar.update(1)
-            elif callable(progress):
-                progress(len(journal.rows), len(tasks))
+        if isinstance(pool, SerialExecutor):
+            # it flies each drop when submitted: journal it before the next one starts
+            for t in todo:
+                record(pool.submit(run_task, t), t)
+        else:
+            futures = {pool.submit(run_task, t): t for t in todo}
+            for fut in as_completed(futures):
+                record(fut, futures[fut])
     except BaseException:
         for fut in futures:
             fut.cancel()
