@@ -9,12 +9,14 @@ released about 60 m above a 1 m x 1 m window, in a 3.66 m/s (12 ft/s) crosswind.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil._checks import float_array, is_finite, is_integer, short_repr
 from mpc_parafoil.autopilot import (
     MPCAutopilot,
     NMPCAutopilot,
@@ -25,6 +27,7 @@ from mpc_parafoil.control.lmpc import LinearMPCSettings
 from mpc_parafoil.control.nmpc import NMPCSettings
 from mpc_parafoil.control.pole_placement import PolePlacementSettings
 from mpc_parafoil.errors import GuidanceError
+from mpc_parafoil.faults import Fault, with_seed
 from mpc_parafoil.flight import FlightLog, flight_metrics, fly
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
 from mpc_parafoil.guidance.planner import (
@@ -125,22 +128,45 @@ class DropScenario:
     replan: bool = True
 
     def __post_init__(self) -> None:
+        def fail(name: str, expected: str) -> GuidanceError:
+            return GuidanceError(f"DropScenario.{name}: expected {expected}, "
+                                 f"got {short_repr(getattr(self, name))}")
+
+        if not isinstance(self.vehicle, str) or not self.vehicle:
+            raise fail("vehicle", "a built-in vehicle name or a .toml path (a non-empty string)")
+        for name, choices in (("target", ("window", "ground")), ("sensors", ("perfect",
+                                                                           "realistic")),
+                              ("turbulence", ("none", "light", "moderate", "severe"))):
+            value = getattr(self, name)
+            if not isinstance(value, str) or value not in choices:
+                raise fail(name, f"one of {list(choices)}")
+        centre = float_array(self.window_centre)
+        if centre is None or centre.shape != (3,) or not np.all(np.isfinite(centre)):
+            raise fail("window_centre", "3 finite values N, E, U in m")
+        object.__setattr__(self, "window_centre", tuple(float(v) for v in centre))
         for name in ("release_height", "release_distance"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise GuidanceError(f"DropScenario.{name}: expected a positive length in m, "
-                                    f"got {v!r}")
+            if not (is_finite(getattr(self, name)) and getattr(self, name) > 0):
+                raise fail(name, "a positive length in m")
         for name in ("wind_speed", "dispersion"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise GuidanceError(f"DropScenario.{name}: expected a finite value >= 0, "
-                                    f"got {v!r}")
-        if self.target not in ("window", "ground"):
-            raise GuidanceError(f"DropScenario.target: expected 'window' or 'ground', "
-                                f"got {self.target!r}")
-        if self.sensors not in ("perfect", "realistic"):
-            raise GuidanceError(f"DropScenario.sensors: expected 'perfect' or 'realistic', "
-                                f"got {self.sensors!r}")
+            if not (is_finite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise fail(name, "a finite value >= 0")
+        for name, unit, optional in (("window_normal_deg", "deg", False),
+                                     ("release_offset", "m", False),
+                                     ("release_heading_deg", "deg", True)):
+            value = getattr(self, name)
+            if not (is_finite(value) or (optional and value is None)):
+                raise fail(name, f"a finite value in {unit}" + (" or None" if optional else ""))
+        if not (self.wind_from_deg is None or (is_finite(self.wind_from_deg)
+                                               and 0.0 <= self.wind_from_deg <= 360.0)):
+            raise fail("wind_from_deg", "a direction in [0, 360] deg or None")
+        if not (is_integer(self.seed) and self.seed >= 0):
+            raise fail("seed", "an integer >= 0")
+        if not isinstance(self.replan, bool):
+            raise fail("replan", "true or false")
+        for name, cls in (("lmpc", LinearMPCSettings), ("pole_placement", PolePlacementSettings),
+                          ("nmpc", NMPCSettings), ("planner", PlannerSettings)):
+            if not isinstance(getattr(self, name), cls):
+                raise fail(name, f"a {cls.__name__}")
 
     @property
     def approach_track(self) -> float:
@@ -181,7 +207,8 @@ def _target(s: DropScenario) -> Any:
 def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
              model: ParafoilModel | None = None,
              envelope: GlideEnvelope | None = None,
-             plant: ParafoilModel | None = None) -> DropResult:
+             plant: ParafoilModel | None = None,
+             faults: Sequence[Fault] = ()) -> DropResult:
     """Plan and fly one drop.
 
     Parameters
@@ -198,6 +225,10 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
         The model flown as the truth (default ``model``), e.g. ``ninedof`` of the same vehicle;
         the planner, the autopilot and the estimator stay on ``model``, and the release state
         is mapped to the plant by ``plant.from_rigid6``.
+    faults : sequence of Fault
+        Faults injected in flight (:mod:`mpc_parafoil.faults`; the plan, the autopilot and the
+        estimator are not told); a :class:`~mpc_parafoil.faults.GPSSpikes` without a seed gets
+        one derived from the scenario's (:func:`~mpc_parafoil.faults.with_seed`). Default none.
     """
     if controller not in CONTROLLERS:
         raise GuidanceError(f"controller: expected one of {list(CONTROLLERS)}, got "
@@ -248,7 +279,7 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
     truth = plant if plant is not None else model
     log = fly(model, autopilot, truth.from_rigid6(x0), wind=wind, navigation=nav, sensors=suite,
               target=target if s.target == "window" else None, nav_dt=0.05, t_max=400.0,
-              plant=plant)
+              plant=plant, faults=with_seed(faults, s.seed))
     log.meta.update({"seed": s.seed, "controller": controller})
     metrics = flight_metrics(log, target)
     metrics["replan_count"] = replanner.count if replanner is not None else 0

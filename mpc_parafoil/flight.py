@@ -10,7 +10,10 @@ autopilot at theirs, each sampled and held (zero-order hold) in between:
 * every autopilot step: the autopilot turns the estimate into a new command.
 
 The run ends at the ground, after crossing a window's facade plane, at ``t_max``, or when the
-plant diverges; the :class:`FlightLog` holds everything and :func:`flight_metrics` scores it.
+plant fails a health check of :meth:`~mpc_parafoil.simulate.Simulator.health` (``diverged``,
+``pitch_singularity``, ``stall``) or the autopilot gives a non-finite command (``diverged``);
+the :class:`FlightLog` then ends at the last good sample. It holds everything and
+:func:`flight_metrics` scores it (a failed flight has no miss distance).
 
 The plant may be another model than the one the autopilot and the estimator were designed on
 (``plant=``), e.g. the two-body ``ninedof`` flown by a ``rigid6`` design. The loop then sees the
@@ -18,12 +21,19 @@ plant only through its ``rigid6`` view, :meth:`~mpc_parafoil.model.ParafoilModel
 (system mass centre, payload attitude and rates, where the sensors sit): sensors, perfect
 navigation, the wind lookup, the ground and facade stops, the logged ``x`` and the metrics all
 use it, and ``FlightLog.plant_x`` keeps the full plant state.
+
+Faults (``faults=``, :mod:`mpc_parafoil.faults`) act on the plant side only: a scaled vehicle,
+a slowed or stuck actuator, a gust in the plant's wind, withheld or corrupted sensor readings (or,
+with perfect navigation, a corrupted estimate). The design model, the autopilot and the
+estimator are not told. ``FlightLog.wind`` is the wind the plant flew in (gust included); the
+navigation is given the wind without the gust. With no faults the loop is the fault-free one,
+number for number.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -33,9 +43,11 @@ import numpy.typing as npt
 from mpc_parafoil.actuator import Actuator
 from mpc_parafoil.control.base import Fallback, StepResult
 from mpc_parafoil.errors import SimulationError
+from mpc_parafoil.faults import Fault, FaultInjector
 from mpc_parafoil.model import TWO_BODY_FORMULATIONS, ParafoilModel
 from mpc_parafoil.navigation import Estimate, Navigation, PerfectNavigation
 from mpc_parafoil.simulate import Simulator, wind_function
+from mpc_parafoil.trajectory import FAILURE_STATUSES
 
 __all__ = ["Autopilot", "AutopilotOutput", "FlightLog", "flight_metrics", "fly"]
 
@@ -98,13 +110,17 @@ class FlightLog:
     references : dict of arrays
         Per autopilot step, the named references of :class:`AutopilotOutput`.
     end : str
-        Why the flight ended: ``ground``, ``facade``, ``time`` or ``diverged``.
+        Why the flight ended: ``ground``, ``facade``, ``time``, or a failure of
+        :data:`~mpc_parafoil.trajectory.FAILURE_STATUSES` (``diverged``, ``pitch_singularity``,
+        ``stall``), after which the log stops at the last good sample.
     meta : dict
         Autopilot, vehicle, seeds and settings, for the record.
     plant_x : array or None
         Plant-rate full plant state, ``(N, plant.nx)``, when the plant's state vector is not
         the design model's (``ninedof`` flown by a ``rigid6`` design); ``None`` otherwise, when
         ``x`` is the plant state.
+    end_reason : str
+        ``end`` in words, with the numbers and the time.
     """
 
     t: Array
@@ -125,6 +141,7 @@ class FlightLog:
     end: str
     meta: dict[str, Any] = field(default_factory=dict)
     plant_x: Array | None = None
+    end_reason: str = ""
 
 
 def _plant_view(plant: ParafoilModel, model: ParafoilModel) -> Callable[[Array], Array] | None:
@@ -167,6 +184,7 @@ def fly(
     stop_altitude: float = 0.0,
     actuator: Actuator | None = None,
     plant: ParafoilModel | None = None,
+    faults: Sequence[Fault] | None = None,
 ) -> FlightLog:
     """Fly one closed-loop drop (see the module docstring).
 
@@ -201,12 +219,15 @@ def fly(
         The model integrated as the truth (default: ``model``). Its states must be the
         design model's, or a two-body formulation (``ninedof``) seen through its ``rigid6``
         view when ``model`` has 12 states.
+    faults : sequence of Fault, optional
+        Faults injected into the plant, actuator, sensors and wind (:mod:`mpc_parafoil.faults`);
+        ``meta["faults"]`` describes them. ``None`` or empty: the fault-free loop.
 
     Raises
     ------
     SimulationError
-        On rates that are not multiples of ``plant_dt`` or a plant the design model cannot
-        be compared with.
+        On rates that are not multiples of ``plant_dt``, a plant the design model cannot
+        be compared with, or a release state that fails the health checks.
     """
     ratio_c = autopilot.dt / plant_dt
     ratio_n = nav_dt / plant_dt
@@ -217,9 +238,14 @@ def fly(
     every_c, every_n = round(ratio_c), round(ratio_n)
     nav = navigation if navigation is not None else PerfectNavigation()
     truth = plant if plant is not None else model
+    inject = FaultInjector(faults, t_max) if faults else None
+    if inject is not None:
+        truth = inject.plant(truth)
     view = _plant_view(truth, model)
     sim = Simulator(truth, dt=plant_dt)
     act = actuator or Actuator(truth.vehicle.actuator, plant_dt)
+    if inject is not None:
+        act = inject.actuator(act)
     w_fn, _ = wind_function(wind)
     xp = truth.check_vectors(x0, np.zeros(truth.nu), np.zeros(3))[0].copy()
     x = view(xp) if view is not None else xp
@@ -235,28 +261,45 @@ def fly(
     ET, EX, EW, CT, ST, IT, STAT, FB = [], [], [], [], [], [], [], []
     refs: dict[str, list[float]] = {}
     w = np.asarray(w_fn(0.0, x[:3]), float)
+    sim.check_initial(xp, w)
     est = nav.step(0.0, act.u, [], truth=(x, w)) if isinstance(nav, PerfectNavigation) \
         else _initial_estimate(nav, x)
+    perfect_faults = inject is not None and isinstance(nav, PerfectNavigation)
+    if perfect_faults:
+        est = inject.perfect_estimate(est)  # type: ignore[union-attr]
     u_cmd = act.u.copy()
     u_sum = np.zeros(2)
     inbox: list[Any] = []
-    end = "time"
+    end, reason = "time", f"reached t_max = {t_max:g} s"
     window = target is not None and hasattr(target, "normal_deg")
     outside = window and _facade_distance(x, target) > 0.0
+    carried: tuple[Array, Array] | None = None  # the winds at this sample, from the last step
     for k in range(n_max + 1):
         t = k * plant_dt
-        w = np.asarray(w_fn(t, x[:3]), float)
+        if carried is None:
+            w = np.asarray(w_fn(t, x[:3]), float)  # the wind the navigation is given
+            w_plant = w if inject is None else w + inject.gust(t)
+        else:
+            w, w_plant = carried
         if k > 0 and sensors is not None and not isinstance(nav, PerfectNavigation):
-            inbox += sensors.sample(t, x)
+            readings = sensors.sample(t, x)
+            inbox += readings if inject is None else inject.measurements(readings)
         if k > 0 and k % every_n == 0:
             est = nav.step(t, u_sum / every_n, inbox, truth=(x, w))
+            if perfect_faults:
+                est = inject.perfect_estimate(est)  # type: ignore[union-attr]
             inbox, u_sum = [], np.zeros(2)
             ET.append(t)
             EX.append(est.x)
             EW.append(est.wind)
         if k % every_c == 0:
             out = autopilot.step(t, est)
-            u_cmd = np.asarray(out.command, float).ravel()
+            command = np.asarray(out.command, float).ravel()
+            if command.size == 2 and np.all(np.isfinite(command)):
+                u_cmd = command
+            else:  # logged with the command held so far, then the flight ends
+                end, reason = "diverged", (f"non-finite command {command.tolist()} from the "
+                                           f"autopilot at t = {t:.3f} s")
             CT.append(t)
             ST.append(out.lateral.solve_time + (out.longitudinal.solve_time
                                                 if out.longitudinal is not out.lateral else 0.0))
@@ -273,39 +316,54 @@ def fly(
         XP.append(xp.copy())
         UC.append(u_cmd.copy())
         U.append(a.u)
-        W.append(w)
+        W.append(w_plant)
         SAT.append(a.saturated)
         u_sum += a.u
-        xp_next = sim.step(xp, a.u, w)
-        if sim.diverged(xp_next)[0]:
-            end = "diverged"
+        if end != "time":
             break
-        xp = xp_next
-        x = view(xp) if view is not None else xp
+        xp_next = sim.step(xp, a.u, w_plant)
+        x_next, w_next = xp_next, w_plant  # a non-finite state is diverged in any wind
+        if np.all(np.isfinite(xp_next)):  # the new sample is checked in its own wind
+            x_next = view(xp_next) if view is not None else xp_next
+            t_next = (k + 1) * plant_dt
+            w_nav = np.asarray(w_fn(t_next, x_next[:3]), float)
+            w_next = w_nav if inject is None else w_nav + inject.gust(t_next)
+            carried = (w_nav, w_next)
+        health = sim.health(xp_next, w_next)
+        if not health.ok:
+            end, reason = health.status, f"{health.reason} at t = {t + plant_dt:.3f} s"
+            break
+        xp, x = xp_next, x_next
         crossed = window and outside and _facade_distance(x, target) <= 0.0
         if crossed or x[2] <= stop_altitude:
             # keep the sample past the event, so the crossing can be interpolated
             event: tuple[tuple[list[Any], Any], ...] = (
                 (T, t + plant_dt), (X, x.copy()), (XP, xp.copy()), (UC, u_cmd.copy()),
-                (U, a.u), (W, w), (SAT, a.saturated))
+                (U, a.u), (W, w_plant), (SAT, a.saturated))
             for series, value in event:
                 series.append(value)
             end = "facade" if crossed else "ground"
+            reason = (f"crossed the facade plane at t = {t + plant_dt:.3f} s" if crossed else
+                      f"reached the ground altitude {stop_altitude:g} m at t = "
+                      f"{t + plant_dt:.3f} s")
             break
     n_ref = len(CT)
+    meta = {"autopilot": autopilot.name, "vehicle": model.vehicle.name,
+            "formulation": model.formulation, "plant_formulation": truth.formulation,
+            "plant_vehicle": truth.vehicle.name, "plant_dt": plant_dt, "nav_dt": nav_dt,
+            "controller_dt": autopilot.dt,
+            "navigation": "perfect" if isinstance(nav, PerfectNavigation) else "ekf"}
+    if inject is not None:
+        meta.update(inject.record(T[-1]))
     return FlightLog(
         t=np.array(T), x=np.array(X), u_cmd=np.array(UC), u=np.array(U), wind=np.array(W),
         saturated=np.array(SAT, dtype=bool).reshape(-1, 2),
         est_t=np.array(ET), est_x=np.array(EX).reshape(-1, 12),
         est_wind=np.array(EW).reshape(-1, 3), ctrl_t=np.array(CT), solve_time=np.array(ST),
         iterations=np.array(IT), status=STAT, fallback=FB,
-        references={k: np.array(v[:n_ref]) for k, v in refs.items()}, end=end,
-        meta={"autopilot": autopilot.name, "vehicle": model.vehicle.name,
-              "formulation": model.formulation, "plant_formulation": truth.formulation,
-              "plant_vehicle": truth.vehicle.name, "plant_dt": plant_dt, "nav_dt": nav_dt,
-              "controller_dt": autopilot.dt,
-              "navigation": "perfect" if isinstance(nav, PerfectNavigation) else "ekf"},
+        references={k: np.array(v[:n_ref]) for k, v in refs.items()}, end=end, meta=meta,
         plant_x=np.array(XP).reshape(-1, truth.nx) if view is not None else None,
+        end_reason=reason,
     )
 
 
@@ -347,13 +405,19 @@ def flight_metrics(log: FlightLog, target: Any = None) -> dict[str, Any]:
         (positive above the centre), ``through_window``, ``cross_track_rms_m`` (when the
         autopilot logged ``cross_track``), ``effort_da`` (mean ``|delta_a|``), ``effort_rate``
         (RMS brake rate, 1/s), ``saturation_fraction``, ``mean_solve_time_ms``,
-        ``max_solve_time_ms``, ``fallback_count``, ``flight_time_s``, ``end``.
+        ``max_solve_time_ms``, ``fallback_count``, ``flight_time_s``, ``end``. A flight that
+        ended in a failure (``end`` in :data:`~mpc_parafoil.trajectory.FAILURE_STATUSES`) is
+        not scored against the target: its miss distance and window errors are NaN and
+        ``through_window`` (and ``crossed_facade``) false.
     """
     out: dict[str, Any] = {"end": log.end, "flight_time_s": float(log.t[-1] - log.t[0])}
     nan = float("nan")
     out.update({"miss_distance_m": nan, "window_lateral_error_m": nan,
                 "window_vertical_error_m": nan, "through_window": False})
-    if target is not None and hasattr(target, "normal_deg"):
+    if log.end in FAILURE_STATUSES:
+        if target is not None and hasattr(target, "normal_deg"):
+            out["crossed_facade"] = False
+    elif target is not None and hasattr(target, "normal_deg"):
         point, crossed = _crossing(log, target)
         c = np.asarray(target.centre, float)
         n = math.radians(target.normal_deg)

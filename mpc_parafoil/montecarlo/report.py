@@ -86,6 +86,27 @@ def _comparisons(summary: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _fault_table(summary: dict[str, Any]) -> list[str]:
+    faults = summary.get("fault_comparisons")
+    if not faults:
+        return []
+    lines = ["", "## Faults against the fault-free baseline", "",
+             "Each fault's drops paired with the baseline's (`fault = none`, same cell otherwise, "
+             "same seeds); CEP50 difference `fault - baseline` with its paired-bootstrap 95 % "
+             "interval; `worse` / `better` only when the interval excludes 0 over at least 5 "
+             "pairs.", "",
+             "| cell | controller | pairs | CEP50 fault - baseline (m) [95 % CI] | relative | "
+             "hit rate fault - baseline | verdict |", "|---|---|---|---|---|---|---|"]
+    for c in faults:
+        rel = c["cep50_relative"]
+        lines.append(
+            f"| {_values(c['values'])} | {c['controller']} | {c['pairs']} | "
+            f"{_f(c['cep50_difference_m'])}{_ci(c['cep50_difference_ci95'])} | "
+            f"{_f(100 * rel, 0) + ' %' if isinstance(rel, float) and math.isfinite(rel) else '-'}"
+            f" | {_f(c['hit_rate_difference'], 2)} | {c['verdict']} |")
+    return lines
+
+
 def _factors(summary: dict[str, Any]) -> list[str]:
     lines: list[str] = []
     for key, table in summary["by_factor"].items():
@@ -174,10 +195,12 @@ def write_report(study: Study, summary: dict[str, Any], out: Path,
     lines += _simulate(summary) if study.kind == "simulate" else _cells_table(summary)
     if study.kind == "drops":
         lines += ["", "n: drops flown to the end; refused: the planner or the guidance refused "
-                  "the drop (GuidanceError); failed: another package error. Hit rate among "
+                  "the drop (GuidanceError); failed: another package error, or a flight that "
+                  "diverged, reached the pitch singularity or stalled. Hit rate among "
                   "window drops flown; CEP over the miss distances of the drops flown "
                   "(2000 bootstrap resamples, fixed seeds)."]
-        lines += _comparisons(summary) + _factors(summary) + _choice(summary)
+        lines += _comparisons(summary) + _fault_table(summary) + _factors(summary) \
+            + _choice(summary)
     lines += ["", "## Files", ""] + [f"- `{name}`" for name in files] + [""]
     report_path.write_text("\n".join(lines), encoding="utf-8")
     return [summary_path, report_path]

@@ -9,6 +9,10 @@ raises :class:`~mpc_parafoil.errors.StudyError` naming the file, the key and wha
 Two kinds of study exist: ``drops`` (guided drops of :func:`~mpc_parafoil.drop.run_drop`) and
 ``simulate`` (open-loop flights of :func:`~mpc_parafoil.simulate.simulate` with scheduled
 inputs, one per model and case). ``docs/studies.md`` is the reference of the file format.
+
+A ``drops`` study may define labelled faults (``[[faults]]``, :mod:`mpc_parafoil.faults`) and
+fly them through the ``fault`` key (``[grid]`` or ``[scenario]``; ``"none"`` is the fault-free
+baseline).
 """
 
 from __future__ import annotations
@@ -25,17 +29,21 @@ from pathlib import Path
 from typing import Any, Literal, get_args, get_origin
 
 from mpc_parafoil import drop as drop_module
+from mpc_parafoil._checks import is_finite
 from mpc_parafoil.drop import DropScenario
 from mpc_parafoil.errors import MpcParafoilError, StudyError
+from mpc_parafoil.faults import FAULT_KINDS, Fault
 from mpc_parafoil.guidance.planner import PlannerSettings
 from mpc_parafoil.model import FORMULATIONS
 from mpc_parafoil.vehicle import available_vehicles, load_vehicle
 
 __all__ = [
     "DERIVED_KEYS",
+    "NO_FAULT",
     "PLANTS",
     "Axis",
     "ControllerSpec",
+    "FaultSpec",
     "SimulateCase",
     "SimulateModel",
     "Study",
@@ -57,6 +65,9 @@ Plant = Literal["rigid6", "ninedof"]
 PLANTS: tuple[str, ...] = get_args(Plant)
 """Values of the ``plant`` key: the model flown as the truth against the ``rigid6``-designed
 autopilot (``[scenario]`` or ``[grid]``, default ``"rigid6"``)."""
+
+NO_FAULT = "none"
+"""The value of the ``fault`` key that flies no fault (the baseline); not a ``[[faults]]`` label."""
 
 
 def settings_field(kind: str) -> tuple[str, type] | None:
@@ -118,8 +129,7 @@ def _coerce(value: Any, hint: Any, where: str, path: Path) -> Any:
             raise _fail(path, where, "an integer", value)
         return value
     if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float) \
-                or not math.isfinite(value):
+        if not is_finite(value):  # also an integer beyond the float range
             raise _fail(path, where, "a finite number", value)
         return float(value)
     if hint is str:
@@ -143,6 +153,14 @@ def _check_keys(table: dict[str, Any], allowed: list[str], path: Path, section: 
         if key not in allowed:
             raise StudyError(f"{path}: [{section}] unknown key {key!r}: expected one of "
                              f"{sorted(allowed)}")
+
+
+def _array(data: dict[str, Any], key: str, path: Path) -> list[Any]:
+    """An array of tables (``[[key]]``), empty when absent, else :class:`StudyError`."""
+    value = data.get(key, [])
+    if not isinstance(value, list):
+        raise _fail(path, f"[[{key}]]", "an array of tables", value)
+    return value
 
 
 def _table(data: dict[str, Any], key: str, path: Path, default: Any = None) -> Any:
@@ -172,6 +190,22 @@ class ControllerSpec:
     label: str
     kind: str
     settings: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    """One labelled fault of a study (a ``[[faults]]`` entry).
+
+    Attributes
+    ----------
+    label : str
+        The value of the ``fault`` key that flies it (unique, not ``"none"``).
+    faults : tuple of Fault
+        What is injected (one fault per entry, from its ``kind`` and fields).
+    """
+
+    label: str
+    faults: tuple[Fault, ...]
 
 
 @dataclass(frozen=True)
@@ -258,6 +292,9 @@ class Study:
         ``simulate``: the input schedules.
     simulate : tuple of (str, float) pairs
         ``simulate``: ``altitude`` m, ``dt`` s, ``u0`` and ``w0`` m/s of the release.
+    faults : tuple of FaultSpec
+        ``drops``: the labelled faults of ``[[faults]]``, in file order (flown through the
+        ``fault`` key).
     """
 
     name: str
@@ -275,6 +312,7 @@ class Study:
     models: tuple[SimulateModel, ...] = ()
     cases: tuple[SimulateCase, ...] = ()
     simulate: tuple[tuple[str, float], ...] = ()
+    faults: tuple[FaultSpec, ...] = ()
 
     def __post_init__(self) -> None:
         if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
@@ -321,7 +359,32 @@ class Study:
         out.pop("path")
         if not math.isfinite(self.choose_max_solve_ms):
             out["choose_max_solve_ms"] = None
+        if not self.faults:
+            out.pop("faults")  # studies without faults keep their fingerprint
+        else:
+            out["faults"] = [{"label": f.label, "faults": [
+                {"kind": x.kind, **dataclasses.asdict(x)} for x in f.faults]} for f in self.faults]
         return out
+
+    def fault_of(self, label: str) -> tuple[Fault, ...]:
+        """The faults a ``fault`` label flies (``()`` for ``"none"``).
+
+        Parameters
+        ----------
+        label : str
+            ``"none"`` or a ``[[faults]]`` label.
+
+        Returns
+        -------
+        tuple of Fault
+        """
+        if label == NO_FAULT:
+            return ()
+        for spec in self.faults:
+            if spec.label == label:
+                return spec.faults
+        raise StudyError(f"{self.path}: fault {label!r}: expected one of "
+                         f"{[NO_FAULT, *(f.label for f in self.faults)]}")
 
     def fingerprint(self) -> str:
         """SHA-256 of :meth:`to_dict`: two studies with the same fingerprint fly the same drops."""
@@ -339,6 +402,11 @@ def _key_hint(key: str, kinds: set[str], path: Path, section: str) -> Any:
             raise StudyError(f"{path}: [sample] plant: expected it in [scenario] or [grid] "
                              f"(every plant flies the same seeds), got it in [sample]")
         return Plant
+    if key == "fault":
+        if section == "sample":
+            raise StudyError(f"{path}: [sample] fault: expected it in [scenario] or [grid] "
+                             f"(every fault flies the same seeds), got it in [sample]")
+        return str
     hints = _hints(DropScenario)
     if "." in key:
         block, _, name = key.partition(".")
@@ -357,7 +425,8 @@ def _key_hint(key: str, kinds: set[str], path: Path, section: str) -> Any:
         return cls_hints[name]
     allowed = [k for k in hints if k not in _SCENARIO_BLOCKS and k not in _SCENARIO_EXCLUDED]
     if key not in allowed:
-        known = sorted([*allowed, *(k for k in DERIVED_KEYS if "." not in k), "plant"])
+        known = sorted([*allowed, *(k for k in DERIVED_KEYS if "." not in k), "plant",
+                        "fault"])
         raise StudyError(f"{path}: [{section}] unknown key {key!r}: expected one of {known} "
                          f"or <prefix>.<field>")
     return hints[key]
@@ -374,7 +443,7 @@ def _check_vehicle(value: str, path: Path, where: str) -> None:
 
 # ---------------------------------------------------------------------------- loading
 _STUDY_KEYS = ["name", "description", "kind", "seed", "n"]
-_DROP_SECTIONS = ["study", "scenario", "controllers", "grid", "sample", "choose"]
+_DROP_SECTIONS = ["study", "scenario", "controllers", "grid", "sample", "choose", "faults"]
 _SIM_SECTIONS = ["study", "simulate", "models", "cases"]
 
 
@@ -400,10 +469,14 @@ def load_study(path: str | Path) -> Study:
     """
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise StudyError(f"{p}: expected a readable study file ({exc.strerror})") from exc
-    except tomllib.TOMLDecodeError as exc:
+    except UnicodeDecodeError as exc:
+        raise StudyError(f"{p}: expected a UTF-8 text file ({exc})") from exc
+    try:
+        data = tomllib.loads(text)
+    except ValueError as exc:  # TOMLDecodeError, or int()'s digit limit on a huge integer
         raise StudyError(f"{p}: expected valid TOML ({exc})") from exc
     head = _table(data, "study", p)
     _check_keys(head, _STUDY_KEYS, p, "study")
@@ -416,8 +489,8 @@ def load_study(path: str | Path) -> Study:
     n = _coerce(head.get("n", 1), int, "[study] n", p)
     if seed < 0 or n < 1:
         raise _fail(p, "[study] seed / n", "seed >= 0 and n >= 1", (seed, n))
-    common = {"name": name, "description": str(head.get("description", "")), "path": str(p),
-              "seed": seed, "n": n}
+    description = _coerce(head.get("description", ""), str, "[study] description", p)
+    common = {"name": name, "description": description, "path": str(p), "seed": seed, "n": n}
     if kind == "simulate":
         return _load_simulate(data, p, common)
     return _load_drops(data, p, common)
@@ -462,7 +535,7 @@ def _load_axes(table: dict[str, Any], section: str, kinds: set[str], p: Path) ->
             _check_keys(raw, ["uniform"], p, f"sample.{key}")
             lo_hi = raw.get("uniform")
             if hint is not float or not isinstance(lo_hi, list) or len(lo_hi) != 2 \
-                    or not all(isinstance(v, int | float) for v in lo_hi) \
+                    or not all(is_finite(v) for v in lo_hi) \
                     or not lo_hi[0] < lo_hi[1]:
                 raise _fail(p, where, "{ uniform = [low, high] } with low < high on a "
                                       "numeric key", raw)
@@ -499,9 +572,13 @@ def _load_drops(data: dict[str, Any], p: Path, common: dict[str, Any]) -> Study:
                          f"[grid] and [sample]")
     if "wind_from_rel_deg" in keys and "wind_from_deg" in keys:
         raise StudyError(f"{p}: wind_from_rel_deg and wind_from_deg: expected at most one")
+    faults = _load_faults(data, p)
+    _check_fault_key(faults, scenario, grid, p)
     choose = _table(data, "choose", p)
     _check_keys(choose, ["metric", "max_mean_solve_time_ms"], p, "choose")
     limit = choose.get("max_mean_solve_time_ms", math.inf)
+    if limit != math.inf and not (is_finite(limit) and limit > 0):
+        raise _fail(p, "[choose] max_mean_solve_time_ms", "a positive time in ms", limit)
     metric = choose.get("metric", "")
     allowed_metrics = ["cep50_m", "cep90_m", "mean_miss_m", "cross_track_rms_m"]
     if choose and metric not in allowed_metrics:
@@ -511,9 +588,59 @@ def _load_drops(data: dict[str, Any], p: Path, common: dict[str, Any]) -> Study:
                   choose_metric=metric,
                   choose_max_solve_ms=_coerce(limit, float, "[choose] max_mean_solve_time_ms",
                                               p) if limit != math.inf else math.inf,
-                  **common)
+                  faults=faults, **common)
     _validate_cells(study, p)
     return study
+
+
+def _load_faults(data: dict[str, Any], p: Path) -> tuple[FaultSpec, ...]:
+    """The ``[[faults]]`` entries: ``label``, ``kind`` and the fields of the kind's class."""
+    out: list[FaultSpec] = []
+    for k, entry in enumerate(_array(data, "faults", p)):
+        where = f"faults[{k}]"
+        if not isinstance(entry, dict):
+            raise _fail(p, where, "a table", entry)
+        kind = entry.get("kind")
+        if kind not in FAULT_KINDS:
+            raise _fail(p, f"{where}.kind", f"one of {sorted(FAULT_KINDS)}", kind)
+        cls = FAULT_KINDS[kind]
+        fields = dataclasses.fields(cls)
+        _check_keys(entry, ["label", "kind", *(f.name for f in fields)], p, where)
+        label = _coerce(entry.get("label", kind), str, f"{where}.label", p)
+        if label == NO_FAULT or label in (f.label for f in out):
+            raise _fail(p, f"{where}.label", f"a label used once and not {NO_FAULT!r} (the "
+                                             f"fault-free baseline)", label)
+        hints = _hints(cls)
+        values = {}
+        for f in fields:
+            if f.name in entry:
+                values[f.name] = _coerce(entry[f.name], hints[f.name], f"{where}.{f.name}", p)
+            elif f.default is dataclasses.MISSING:
+                raise StudyError(f"{p}: {where}.{f.name}: expected a value (a field of "
+                                 f"{cls.__name__} without default), got none")
+        try:
+            fault = cls(**values)
+        except MpcParafoilError as exc:
+            raise StudyError(f"{p}: {where} ({label}): {exc}") from exc
+        out.append(FaultSpec(label=label, faults=(fault,)))
+    return tuple(out)
+
+
+def _check_fault_key(faults: tuple[FaultSpec, ...], scenario: list[tuple[str, Any]],
+                     grid: tuple[Axis, ...], p: Path) -> None:
+    """The ``fault`` values name ``[[faults]]`` labels (or ``"none"``), and the faults are used."""
+    allowed = [NO_FAULT, *(f.label for f in faults)]
+    used = [v for k, v in scenario if k == "fault"]
+    where = "[scenario] fault"
+    for axis in grid:
+        if axis.key == "fault":
+            used, where = list(axis.values), "[grid] fault"
+    for value in used:
+        if value not in allowed:
+            raise _fail(p, where, f"one of {allowed} (the [[faults]] labels)", value)
+    if faults and not used:
+        raise StudyError(f"{p}: [[faults]]: expected the fault key in [grid] or [scenario] to "
+                         f"fly them (e.g. fault = {allowed}), got no fault key")
 
 
 def _validate_cells(study: Study, p: Path) -> None:
@@ -544,7 +671,7 @@ def _load_simulate(data: dict[str, Any], p: Path, common: dict[str, Any]) -> Stu
     if values["altitude"] <= 0 or values["dt"] <= 0:
         raise _fail(p, "[simulate] altitude / dt", "positive values", sim)
     models = []
-    for k, entry in enumerate(data.get("models", [])):
+    for k, entry in enumerate(_array(data, "models", p)):
         where = f"models[{k}]"
         if not isinstance(entry, dict):
             raise _fail(p, where, "a table", entry)
@@ -561,7 +688,7 @@ def _load_simulate(data: dict[str, Any], p: Path, common: dict[str, Any]) -> Stu
     if not models:
         raise _fail(p, "[[models]]", "at least one model table", data.get("models"))
     cases = []
-    for k, entry in enumerate(data.get("cases", [])):
+    for k, entry in enumerate(_array(data, "cases", p)):
         where = f"cases[{k}]"
         if not isinstance(entry, dict):
             raise _fail(p, where, "a table", entry)

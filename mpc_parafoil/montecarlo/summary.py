@@ -2,11 +2,13 @@
 
 :func:`summarize` turns the rows of a study into the dictionary written as ``summary.json``
 (and printed by ``study run --json``). Per controller and cell it gives ``n`` (drops flown to
-the end), the refused (``n_guidance_error``) and failed (``n_error``) drops, ``hit_rate``
+the end), the refused (``n_guidance_error``) and failed (``n_error``: a package error, or a
+flight that ended ``diverged``, ``pitch_singularity`` or ``stall``) drops, ``hit_rate``
 through the window among the window drops flown with its Wilson 95 % interval, ``cep50_m`` and
 ``cep90_m`` with percentile-bootstrap 95 % intervals, the mean cross-track RMS, control effort,
 saturation and solve times. Comparisons pair the drops two controllers flew with the same seed
-(:mod:`~mpc_parafoil.montecarlo.stats`).
+(:mod:`~mpc_parafoil.montecarlo.stats`); in a study with a ``fault`` axis, each fault's drops are
+also paired with the fault-free baseline's (same cell otherwise, same seeds).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from mpc_parafoil.montecarlo.schema import Study
+from mpc_parafoil.montecarlo.schema import NO_FAULT, Study
 from mpc_parafoil.montecarlo.stats import (
     bootstrap_quantile,
     paired_quantile_difference,
@@ -83,7 +85,7 @@ def group_stats(rows: Sequence[dict[str, Any]], seed: int) -> dict[str, Any]:
     return {
         "n": len(ok),
         "n_guidance_error": sum(r.get("status") == "guidance_error" for r in rows),
-        "n_error": sum(r.get("status") == "error" for r in rows),
+        "n_error": sum(r.get("status") not in ("ok", "guidance_error") for r in rows),
         "n_window": len(window),
         "hits": hits,
         "hit_rate": hits / len(window) if window else math.nan,
@@ -125,6 +127,38 @@ def _compare(study: Study, cell: int, a: str, b: str, rows_a: list[dict[str, Any
         "hit_rate_difference": (hits_a - hits_b) / len(window) if window else math.nan,
         "winner": winner,
     }
+
+
+def _fault_comparisons(study: Study, groups: dict[tuple[int, str], list[dict[str, Any]]]
+                       ) -> list[dict[str, Any]]:
+    """Each fault against the fault-free baseline, per controller, paired by replicate."""
+    axis = next((a for a in study.grid if a.key == "fault"), None)
+    if axis is None or NO_FAULT not in axis.values:
+        return []
+    def rest(values: dict[str, Any]) -> str:
+        return repr({k: v for k, v in values.items() if k != "fault"})
+    baseline = {rest(cell_values(study, c)): c for c in range(study.n_cells)
+                if cell_values(study, c)["fault"] == NO_FAULT}
+    out = []
+    for cell in range(study.n_cells):
+        values = cell_values(study, cell)
+        if values["fault"] == NO_FAULT:
+            continue
+        base = baseline[rest(values)]
+        for label in study.labels:
+            c = _compare(study, cell, values["fault"], NO_FAULT, groups.get((cell, label), []),
+                         groups.get((base, label), []))
+            low, high = c["cep50_difference_ci95"]
+            verdict = "no clear difference"
+            if c["pairs"] >= MIN_PAIRS and math.isfinite(low):
+                verdict = "worse" if low > 0 else "better" if high < 0 else verdict
+            out.append({"cell": cell, "values": values, "fault": values["fault"],
+                        "controller": label, "baseline_cell": base, "pairs": c["pairs"],
+                        "cep50_difference_m": c["cep50_difference_m"],
+                        "cep50_difference_ci95": c["cep50_difference_ci95"],
+                        "cep50_relative": c["cep50_relative"],
+                        "hit_rate_difference": c["hit_rate_difference"], "verdict": verdict})
+    return out
 
 
 def _choose(study: Study, cells: list[dict[str, Any]]) -> dict[str, Any] | None:
@@ -199,7 +233,12 @@ def summarize(study: Study, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         :func:`group_stats` with ``cell``, ``values``, ``controller``), ``comparisons``
         (pairwise, per cell: paired CEP50 difference with its interval, and the winner when
         the interval excludes 0), ``by_factor`` and ``choice`` (tuning studies); for
-        ``simulate`` studies ``flights`` and ``figures``.
+        ``simulate`` studies ``flights`` and ``figures``. With a ``fault`` grid axis holding
+        ``"none"``, also ``fault_comparisons``: per fault cell and controller, against the
+        baseline cell (``baseline_cell``), ``pairs``, the paired CEP50 difference fault -
+        baseline with its interval, ``cep50_relative``, ``hit_rate_difference`` and
+        ``verdict`` (``worse`` or ``better`` when the interval excludes 0 over at least 5
+        pairs).
     """
     statuses: dict[str, int] = {}
     for r in rows:
@@ -226,4 +265,7 @@ def summarize(study: Study, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         for cell in range(study.n_cells) for a, b in combinations(study.labels, 2)]
     out.update({"cells": cells, "comparisons": comparisons,
                 "by_factor": _by_factor(study, rows), "choice": _choose(study, cells)})
+    faults = _fault_comparisons(study, groups)
+    if faults:
+        out["fault_comparisons"] = faults
     return out

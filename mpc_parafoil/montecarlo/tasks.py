@@ -8,9 +8,10 @@ controllers, then replicates::
 Each drop's randomness comes from ``numpy.random.SeedSequence(master_seed, spawn_key=(world,
 replicate))``, where ``world`` numbers the combination of the grid axes that change the world
 (scenario fields) and leaves out those that change only the autopilot (``planner.*`` and
-controller settings), the controller itself, and the ``plant`` (the model flown as the truth).
-So every controller, every tuning point and every plant flies the same release dispersion,
-turbulence and sensor noise in the same replicate (common random numbers: paired comparisons),
+controller settings), the controller itself, the ``plant`` (the model flown as the truth) and
+the ``fault`` (the injected fault). So every controller, every tuning point, every plant and
+every fault flies the same release dispersion, turbulence and sensor noise in the same
+replicate (common random numbers: paired comparisons),
 and a drop can be re-flown alone from its index. From that sequence's generator, the drop's
 scenario seed is drawn first, then the ``[sample]`` axes in file order.
 """
@@ -30,7 +31,15 @@ import numpy as np
 
 from mpc_parafoil.drop import DropResult, DropScenario, run_drop
 from mpc_parafoil.errors import GuidanceError, MpcParafoilError, StudyError
-from mpc_parafoil.montecarlo.schema import PLANTS, ControllerSpec, Study, settings_field
+from mpc_parafoil.faults import Fault, describe
+from mpc_parafoil.montecarlo.schema import (
+    NO_FAULT,
+    PLANTS,
+    ControllerSpec,
+    Study,
+    settings_field,
+)
+from mpc_parafoil.trajectory import FAILURE_STATUSES
 
 __all__ = [
     "METRIC_COLUMNS",
@@ -83,6 +92,11 @@ class DropTask:
     plant : {"rigid6", "ninedof"}
         ``drops`` studies: the formulation of the scenario's vehicle flown as the truth against
         the ``rigid6``-designed planner, autopilot and estimator.
+    fault : str or None
+        ``drops`` studies with ``[[faults]]``: the drop's ``fault`` label (``"none"``: the
+        fault-free baseline); ``None`` in a study without faults.
+    faults : tuple of Fault
+        What the drop injects (:mod:`mpc_parafoil.faults`; empty for ``"none"``).
     """
 
     index: int
@@ -95,6 +109,8 @@ class DropTask:
     scenario: DropScenario | None = None
     simulate: tuple[tuple[str, Any], ...] = ()
     plant: str = "rigid6"
+    fault: str | None = None
+    faults: tuple[Fault, ...] = ()
 
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
@@ -107,8 +123,9 @@ def _is_setting(key: str) -> bool:
 
 
 def _changes_world(key: str) -> bool:
-    """Whether a grid axis changes the drawn world (and so the seeds); ``plant`` does not."""
-    return not _is_setting(key) and key != "plant"
+    """Whether a grid axis changes the drawn world (and so the seeds); ``plant`` and ``fault``
+    do not."""
+    return not _is_setting(key) and key not in ("plant", "fault")
 
 
 def cell_values(study: Study, cell: int) -> dict[str, Any]:
@@ -187,7 +204,8 @@ def build_scenario(study: Study, controller: ControllerSpec, values: dict[str, A
     controller : ControllerSpec
         Whose settings to apply (``<kind>.*`` keys of other kinds are ignored).
     values : dict
-        Grid and sample values (``plant`` is not a scenario field: it is ignored here).
+        Grid and sample values (``plant`` and ``fault`` are not scenario fields: they are
+        ignored here).
     seed : int
         The drop's seed.
 
@@ -202,7 +220,8 @@ def build_scenario(study: Study, controller: ControllerSpec, values: dict[str, A
     """
     merged = {**dict(study.scenario), **values}
     fields: dict[str, Any] = {k: v for k, v in merged.items()
-                              if not _is_setting(k) and k not in ("wind_from_rel_deg", "plant")}
+                              if not _is_setting(k)
+                              and k not in ("wind_from_rel_deg", "plant", "fault")}
     planner = {k[len("planner."):]: v for k, v in merged.items() if k.startswith("planner.")}
     if planner:
         fields["planner"] = replace(DropScenario().planner, **planner)
@@ -261,6 +280,9 @@ def study_tasks(study: Study) -> list[DropTask]:
     for cell in range(study.n_cells):
         grid = cell_values(study, cell)
         plant = {**dict(study.scenario), **grid}.get("plant", "rigid6")
+        fault = {**dict(study.scenario), **grid}.get("fault", NO_FAULT) if study.faults \
+            else None
+        faults = study.fault_of(fault) if fault is not None else ()
         for controller in study.controllers:
             for rep in range(study.n):
                 seed, drawn = _draw(study, cell, rep)
@@ -268,7 +290,8 @@ def study_tasks(study: Study) -> list[DropTask]:
                 tasks.append(DropTask(
                     index=len(tasks), cell=cell, label=controller.label, kind=controller.kind,
                     replicate=rep, seed=seed, values=tuple(values.items()),
-                    scenario=build_scenario(study, controller, values, seed), plant=plant))
+                    scenario=build_scenario(study, controller, values, seed), plant=plant,
+                    fault=fault, faults=faults))
     return tasks
 
 
@@ -317,6 +340,8 @@ def input_columns(study: Study) -> list[str]:
     kinds = sorted({c.kind for c in study.controllers})
     names = list(_scenario_inputs(DropScenario(), kinds))
     names.insert(names.index("vehicle") + 1 if "vehicle" in names else 0, "plant")
+    if study.faults:
+        names[names.index("plant") + 1:names.index("plant") + 1] = ["fault", "fault_spec"]
     extra = [a.key for a in (*study.grid, *study.sample) if a.key not in names]
     return names + extra
 
@@ -328,7 +353,10 @@ def task_inputs(task: DropTask, study_kinds: list[str]) -> dict[str, Any]:
         sim["inputs"] = ";".join(" ".join(str(v) for v in row) for row in sim["inputs"])
         return {**dict(task.values), **sim}
     inputs = _scenario_inputs(task.scenario, study_kinds)
-    return {**inputs, "plant": task.plant, **dict(task.values)}
+    out = {**inputs, "plant": task.plant, **dict(task.values)}
+    if task.fault is not None:
+        out.update({"fault": task.fault, "fault_spec": describe(task.faults)})
+    return out
 
 
 # ---------------------------------------------------------------------------- worker
@@ -377,10 +405,11 @@ def fly_drop(task: DropTask) -> tuple[dict[str, Any], DropResult | None]:
     -------
     row : dict
         Identification, ``status`` (``ok``; ``guidance_error`` when the planner or the guidance
-        refused the drop; ``error`` for any other package error, with ``error`` the message),
-        metrics and timing.
+        refused the drop; ``error`` for any other package error, with ``error`` the message;
+        a failed flight, ``diverged``, ``pitch_singularity`` or ``stall``, with ``error`` the
+        log's ``end_reason`` and no miss distance), metrics and timing.
     result : DropResult or None
-        ``None`` unless the status is ``ok``.
+        The flown drop (also when it failed); ``None`` when refused or raised.
     """
     if task.scenario is None:
         raise StudyError(f"drop {task.index}: expected a drop task, got a simulate task")
@@ -391,8 +420,12 @@ def fly_drop(task: DropTask) -> tuple[dict[str, Any], DropResult | None]:
     metrics: dict[str, Any] = {}
     try:
         result = run_drop(task.scenario, task.kind, model=model,  # type: ignore[arg-type]
-                          envelope=envelope, plant=plant)
-        metrics = {**result.metrics, **_ground_offsets(result)}
+                          envelope=envelope, plant=plant, faults=task.faults)
+        if result.log.end in FAILURE_STATUSES:  # a failed drop, not a miss
+            status, error = result.log.end, result.log.end_reason
+            metrics = dict(result.metrics)
+        else:
+            metrics = {**result.metrics, **_ground_offsets(result)}
     except GuidanceError as exc:
         status, error = "guidance_error", f"{type(exc).__name__}: {exc}"
     except MpcParafoilError as exc:

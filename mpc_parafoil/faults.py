@@ -1,0 +1,789 @@
+"""Fault injection: failures of the actuators, sensors, wind and vehicle in the closed loop.
+
+Each fault is a frozen dataclass, validated on construction; :func:`~mpc_parafoil.flight.fly`
+takes a sequence of them (``fly(..., faults=[...])``) and applies them through a
+:class:`FaultInjector`. The planner, the autopilot and the estimator are never told: they stay on
+the nominal vehicle, actuator, sensors and wind.
+
+=================  =========================================================================
+fault              what the closed loop sees
+=================  =========================================================================
+StuckActuator      from ``t0`` one input (``delta_s``, ``delta_a`` or one side's brake) is
+                   held at a deflection, whatever is commanded
+SlowActuator       the plant's actuator time constant multiplied and its rate limits divided
+                   by ``factor``; the controllers keep their own (nominal) rate bounds
+GPSDropout         no GPS position or velocity fix valid in ``[t0, t0 + duration)`` reaches
+                   the navigation
+GPSSpikes          GPS position outliers of ``size`` m (horizontal, random direction) at
+                   Poisson times of ``rate_hz``, each corrupting the fixes of ``duration`` s
+AHRSBias           from ``t0`` the AHRS attitude reads ``bias_deg`` (roll, pitch, yaw) off
+Gust               a 1 - cosine gust added to the wind the plant flies in, not to the wind the
+                   planner, the autopilot or perfect navigation are given
+WrongMass          the plant's mass and inertia multiplied by ``factor``
+=================  =========================================================================
+
+With :class:`~mpc_parafoil.navigation.PerfectNavigation` (no sensor model) the sensor faults act
+on the estimate instead, as a navigation that trusted the faulty sensor would report it:
+
+* GPS dropout: the horizontal position is extrapolated from the last estimate before ``t0`` at
+  that estimate's north-east ground velocity, and the wind is held at its value then; altitude
+  (barometer), attitude and rates (AHRS) and the body velocities stay true;
+* GPS spikes: the estimated position is off by the spike over ``[t_k, t_k + duration)``;
+* AHRS bias: the estimated attitude is off by the bias from ``t0``.
+
+Sign and side conventions: the model's inputs are ``delta_s`` (symmetric, in [0, 1]) and
+``delta_a`` (right minus left, in [-1, 1]). A side's brake is read as ``left = delta_s -
+delta_a / 2`` and ``right = delta_s + delta_a / 2`` (so ``delta_s`` is the mean of the two).
+Directions of gusts are meteorological (``from_deg``: where the air comes *from*, deg clockwise
+from north). Times are seconds since release.
+
+Each fault raises the package's exception of what it corrupts, with "expected ..., got ..."
+naming the field: :class:`~mpc_parafoil.errors.VehicleError` for the actuator and mass faults,
+:class:`~mpc_parafoil.errors.SensorError` for the GPS and AHRS faults,
+:class:`~mpc_parafoil.errors.WindError` for the gust. ``docs/robustness.md`` shows what each does
+to the guided drop.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from mpc_parafoil._checks import is_finite, is_integer, short_repr
+from mpc_parafoil.actuator import Actuator, ActuatorOutput
+from mpc_parafoil.errors import (
+    MpcParafoilError,
+    SensorError,
+    SimulationError,
+    VehicleError,
+    WindError,
+)
+from mpc_parafoil.measurements import Measurement, measurement_model, wrap_angle
+from mpc_parafoil.model import INPUT_LOWER, INPUT_UPPER, ParafoilModel, build_model
+from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.vehicle import Matrix3, Vehicle
+
+__all__ = [
+    "CHANNELS",
+    "FAULT_KINDS",
+    "AHRSBias",
+    "Fault",
+    "FaultInjector",
+    "GPSDropout",
+    "GPSSpikes",
+    "Gust",
+    "SlowActuator",
+    "StuckActuator",
+    "WrongMass",
+    "describe",
+    "with_seed",
+]
+
+Array = npt.NDArray[np.float64]
+Channel = Literal["delta_s", "delta_a", "left", "right"]
+CHANNELS: tuple[str, ...] = ("delta_s", "delta_a", "left", "right")
+"""Inputs a :class:`StuckActuator` can hold: the symmetric or asymmetric brake, or one side."""
+
+TIME_TOL = 1e-9  # s, tolerance on fault start and end times against the plant's time grid
+SPIKE_STREAM = 101
+"""Spawn key under the drop seed of the spike generator when :class:`GPSSpikes` has no seed."""
+
+
+def _number(error: type[MpcParafoilError], where: str, value: Any, expected: str,
+            ok: Any = lambda v: True, *, allow_inf: bool = False) -> float:
+    """``value`` as a float if it is a real number passing ``ok``, else ``error``."""
+    infinite = allow_inf and isinstance(value, float) and math.isinf(value)
+    if not (is_finite(value) or infinite) or not ok(float(value)):
+        raise error(f"{where}: expected {expected}, got {short_repr(value)}")
+    return float(value)
+
+
+def _set(obj: Any, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+class _Fault:
+    """What every fault has: a ``kind`` name (study files) and a one-line description."""
+
+    kind: ClassVar[str]
+
+    def describe(self) -> str:
+        """``kind(field=value, ...)``, e.g. ``gps_dropout(t0=12, duration=8)``."""
+        parts = []
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            if isinstance(value, float):
+                text = f"{value:g}"
+            elif isinstance(value, tuple):
+                text = "(" + ", ".join(f"{v:g}" for v in value) + ")"
+            else:
+                text = str(value)
+            parts.append(f"{f.name}={text}")
+        return f"{self.kind}({', '.join(parts)})"
+
+
+# ----------------------------------------------------------------------------- actuator
+@dataclass(frozen=True)
+class StuckActuator(_Fault):
+    """One brake input stuck at a deflection from a time on.
+
+    Attributes
+    ----------
+    channel : {"delta_s", "delta_a", "left", "right"}
+        The symmetric brake, the asymmetric brake (right minus left), or one side's brake
+        (``left = delta_s - delta_a / 2``, ``right = delta_s + delta_a / 2``). The other input,
+        or the other side's servo, moves as the healthy actuator would.
+    t0 : float
+        Time from which the input is stuck, s (>= 0): the deflection applied over every plant
+        step starting at or after ``t0``.
+    deflection : float or None
+        Where it is stuck, dimensionless: in [0, 1] for ``delta_s`` and a side, in [-1, 1] for
+        ``delta_a``; the input jumps there at ``t0``. ``None`` (default): frozen where it is at
+        ``t0``.
+
+    Notes
+    -----
+    The applied input is saturated to the input box afterwards, so a side stuck far from the
+    other may not be reached exactly in ``delta_s`` and ``delta_a`` together.
+    """
+
+    kind: ClassVar[str] = "stuck_actuator"
+    channel: Channel
+    t0: float
+    deflection: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.channel not in CHANNELS:
+            raise VehicleError(f"StuckActuator.channel: expected one of {list(CHANNELS)}, got "
+                               f"{short_repr(self.channel)}")
+        _set(self, "t0", _number(VehicleError, "StuckActuator.t0", self.t0,
+                                 "a finite time >= 0 s", lambda v: v >= 0.0))
+        if self.deflection is not None:
+            low = -1.0 if self.channel == "delta_a" else 0.0
+            _set(self, "deflection", _number(
+                VehicleError, "StuckActuator.deflection", self.deflection,
+                f"a deflection in [{low:g}, 1] for channel {self.channel!r} (or None: frozen "
+                f"where it is)", lambda v: low <= v <= 1.0))
+
+
+@dataclass(frozen=True)
+class SlowActuator(_Fault):
+    """The plant's brake actuators slower than the vehicle file (and the controllers) say.
+
+    Attributes
+    ----------
+    factor : float
+        The time constant is multiplied and both rate limits are divided by it (>= 1; 1 is the
+        nominal actuator). A zero time constant stays zero.
+    """
+
+    kind: ClassVar[str] = "slow_actuator"
+    factor: float
+
+    def __post_init__(self) -> None:
+        _set(self, "factor", _number(VehicleError, "SlowActuator.factor", self.factor,
+                                     "a finite factor >= 1 (slower than modelled)",
+                                     lambda v: v >= 1.0))
+
+    def apply(self, actuator: Actuator) -> Actuator:
+        """A new actuator with the slowed specification, at the same step and deflection.
+
+        Parameters
+        ----------
+        actuator : Actuator
+            The nominal plant actuator.
+
+        Returns
+        -------
+        Actuator
+        """
+        s = actuator.spec
+        spec = replace(s, time_constant=s.time_constant * self.factor,
+                       rate_limit_ds=s.rate_limit_ds / self.factor,
+                       rate_limit_da=s.rate_limit_da / self.factor)
+        return Actuator(spec, actuator.dt, actuator.u)
+
+
+# ----------------------------------------------------------------------------- sensors
+@dataclass(frozen=True)
+class GPSDropout(_Fault):
+    """No GPS fix for a while: the navigation must coast.
+
+    Attributes
+    ----------
+    t0 : float
+        Start of the dropout, s (>= 0).
+    duration : float
+        Length, s (> 0); fixes valid in ``[t0, t0 + duration)`` are withheld (with their
+        latency, the last one before the dropout still arrives after ``t0``).
+    """
+
+    kind: ClassVar[str] = "gps_dropout"
+    t0: float
+    duration: float
+
+    def __post_init__(self) -> None:
+        _set(self, "t0", _number(SensorError, "GPSDropout.t0", self.t0, "a finite time >= 0 s",
+                                 lambda v: v >= 0.0))
+        _set(self, "duration", _number(SensorError, "GPSDropout.duration", self.duration,
+                                       "a duration > 0 s (inf: to the end)", lambda v: v > 0.0,
+                                       allow_inf=True))
+
+    def active(self, t: float) -> bool:
+        """Whether ``t`` (s) is inside the dropout."""
+        return self.t0 - TIME_TOL <= t < self.t0 + self.duration - TIME_TOL
+
+
+@dataclass(frozen=True)
+class GPSSpikes(_Fault):
+    r"""GPS position outliers at random (seeded) times.
+
+    Spike times form a Poisson process of rate ``rate_hz`` on ``[t_start, t_end)``: from
+    ``t = t_start``, draw ``t += Exponential(1 / rate_hz)`` then a direction ``chi ~ U[0, 2 pi)``,
+    until ``t >= t_end``. Spike ``k`` adds
+
+    .. math:: \Delta p_k = s\,[\cos\chi_k,\ \sin\chi_k,\ 0] \quad \text{(NEU, m)}
+
+    to every GPS position fix valid in ``[t_k, t_k + duration)``; velocity fixes are untouched.
+
+    Attributes
+    ----------
+    size : float
+        Horizontal size ``s`` of each outlier, m (> 0).
+    rate_hz : float
+        Mean number of spikes per second, 1/s (> 0).
+    seed : int or None
+        Seed of the spike generator (>= 0). ``None``: derived from the drop's seed when flown by
+        :func:`~mpc_parafoil.drop.run_drop` (:func:`with_seed`); :func:`~mpc_parafoil.flight.fly`
+        needs one.
+    t_start, t_end : float
+        Window of the spikes, s (``t_end`` may be ``inf``).
+    duration : float
+        How long each spike corrupts the fixes, s (> 0). Default 0.2 s: one fix of the default
+        5 Hz receiver.
+    """
+
+    kind: ClassVar[str] = "gps_spikes"
+    size: float
+    rate_hz: float
+    seed: int | None = None
+    t_start: float = 0.0
+    t_end: float = math.inf
+    duration: float = 0.2
+
+    def __post_init__(self) -> None:
+        _set(self, "size", _number(SensorError, "GPSSpikes.size", self.size,
+                                   "a finite size > 0 m", lambda v: v > 0.0))
+        _set(self, "rate_hz", _number(SensorError, "GPSSpikes.rate_hz", self.rate_hz,
+                                      "a finite rate > 0 1/s", lambda v: v > 0.0))
+        if self.seed is not None and not (is_integer(self.seed) and self.seed >= 0):
+            raise SensorError(f"GPSSpikes.seed: expected an int >= 0 or None, got "
+                              f"{short_repr(self.seed)}")
+        if self.seed is not None:
+            _set(self, "seed", int(self.seed))
+        _set(self, "t_start", _number(SensorError, "GPSSpikes.t_start", self.t_start,
+                                      "a finite time >= 0 s", lambda v: v >= 0.0))
+        _set(self, "t_end", _number(SensorError, "GPSSpikes.t_end", self.t_end,
+                                    f"a time > t_start = {self.t_start:g} s (inf: no end)",
+                                    lambda v: v > self.t_start, allow_inf=True))
+        _set(self, "duration", _number(SensorError, "GPSSpikes.duration", self.duration,
+                                       "a finite duration > 0 s", lambda v: v > 0.0))
+
+    def spikes(self, t_max: float) -> tuple[Array, Array]:
+        """The spikes before ``min(t_end, t_max)``.
+
+        Parameters
+        ----------
+        t_max : float
+            Last time of interest, s (the flight's ``t_max``); the draws do not depend on it, so a
+            longer ``t_max`` only appends spikes.
+
+        Returns
+        -------
+        times : (k,) array
+            Spike times ``t_k``, s, increasing.
+        offsets : (k, 3) array
+            Position offsets, NEU m (vertical zero), each of norm ``size``.
+
+        Raises
+        ------
+        SensorError
+            If the fault has no seed.
+        """
+        if self.seed is None:
+            raise SensorError("GPSSpikes.seed: expected a seed to draw the spikes from (set "
+                              "one, or fly through run_drop, which derives it from the drop's "
+                              "seed), got None")
+        rng = np.random.default_rng(self.seed)
+        end = min(self.t_end, t_max)
+        times: list[float] = []
+        offsets: list[list[float]] = []
+        t = self.t_start
+        while True:
+            t += float(rng.exponential(1.0 / self.rate_hz))
+            chi = float(rng.uniform(0.0, 2.0 * math.pi))
+            if t >= end:
+                break
+            times.append(t)
+            offsets.append([self.size * math.cos(chi), self.size * math.sin(chi), 0.0])
+        return np.array(times), np.array(offsets).reshape(-1, 3)
+
+
+@dataclass(frozen=True)
+class AHRSBias(_Fault):
+    """An attitude bias step: from ``t0`` the AHRS attitude reads off by a constant angle.
+
+    Attributes
+    ----------
+    t0 : float
+        Time of the step, s (>= 0).
+    bias_deg : (3,) tuple of float
+        Bias on ``[phi, theta, psi]`` (roll, pitch, yaw: 3-2-1 Euler angles, body from NED),
+        deg, each within +-90 deg. The measured heading is wrapped to ``[-pi, pi)`` as the
+        AHRS's own.
+    """
+
+    kind: ClassVar[str] = "ahrs_bias"
+    t0: float
+    bias_deg: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        _set(self, "t0", _number(SensorError, "AHRSBias.t0", self.t0, "a finite time >= 0 s",
+                                 lambda v: v >= 0.0))
+        b = self.bias_deg
+        if not isinstance(b, tuple | list) or len(b) != 3 or not all(
+                is_finite(v) and abs(float(v)) <= 90.0 for v in b):
+            raise SensorError(f"AHRSBias.bias_deg: expected 3 finite angles [roll, pitch, yaw] "
+                              f"within +-90 deg, got {short_repr(b)}")
+        _set(self, "bias_deg", (float(b[0]), float(b[1]), float(b[2])))
+
+    @property
+    def bias(self) -> Array:
+        """The bias ``[phi, theta, psi]``, rad."""
+        return np.radians(np.array(self.bias_deg))
+
+
+# ----------------------------------------------------------------------------- wind
+@dataclass(frozen=True)
+class Gust(_Fault):
+    r"""A discrete 1 - cosine gust beyond what the planner and the controllers were told.
+
+    .. math::
+
+        w(t) = \frac{a}{2}\left(1 - \cos\frac{2\pi (t - t_0)}{T}\right)
+        \quad (t_0 \le t \le t_0 + T), \qquad
+        a = V\,[-\cos\psi_w,\ -\sin\psi_w,\ 0] + [0,\ 0,\ w_\mathrm{up}]
+
+    (NEU, m/s, ``psi_w = from_deg``), added to the wind the plant flies in. Perfect navigation
+    reports the wind without it; an estimator sees it only through its effect on the flight.
+
+    Attributes
+    ----------
+    start : float
+        Start time ``t_0``, s (>= 0).
+    length_s : float
+        Duration ``T``, s (> 0).
+    speed : float
+        Peak horizontal speed ``V`` at mid-gust, m/s (>= 0).
+    from_deg : float
+        Direction the gust blows from, deg clockwise from north, in [0, 360].
+    up : float
+        Peak vertical air velocity, m/s, positive up. Default 0.
+    """
+
+    kind: ClassVar[str] = "gust"
+    start: float
+    length_s: float
+    speed: float
+    from_deg: float
+    up: float = 0.0
+
+    def __post_init__(self) -> None:
+        checks = (("start", "a finite time >= 0 s", lambda v: v >= 0.0),
+                  ("length_s", "a finite duration > 0 s", lambda v: v > 0.0),
+                  ("speed", "a finite speed >= 0 m/s", lambda v: v >= 0.0),
+                  ("from_deg", "a direction in [0, 360] deg", lambda v: 0.0 <= v <= 360.0),
+                  ("up", "a finite vertical speed in m/s", lambda v: True))
+        for name, expected, ok in checks:
+            _set(self, name, _number(WindError, f"Gust.{name}", getattr(self, name), expected,
+                                     ok))
+
+    @property
+    def amplitude(self) -> Array:
+        """Peak air velocity ``a``, NEU m/s."""
+        psi = math.radians(self.from_deg)
+        return np.array([-self.speed * math.cos(psi), -self.speed * math.sin(psi), self.up])
+
+    def at(self, t: float, position: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Array:
+        """The gust's air velocity at time ``t`` (s), NEU m/s (uniform in space).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        position : (3,) array
+            Ignored (the gust is uniform).
+
+        Returns
+        -------
+        (3,) array
+        """
+        s = float(t) - self.start
+        if s < 0.0 or s > self.length_s:
+            return np.zeros(3)
+        return 0.5 * (1.0 - math.cos(2.0 * math.pi * s / self.length_s)) * self.amplitude
+
+
+# ----------------------------------------------------------------------------- vehicle
+@dataclass(frozen=True)
+class WrongMass(_Fault):
+    """The plant heavier or lighter than the vehicle the controllers were designed on.
+
+    Every mass element is scaled by ``factor``: the total mass, the inertia about the mass
+    centre and, for two-body vehicles, the canopy body's mass and inertia (``[joint]``); the
+    mass centre and the geometry stay, and so does the apparent mass (the air around the canopy)
+    and the joint's springs and dampers. In a steady glide the angle of attack is unchanged and
+    the airspeed and sink rate grow as ``sqrt(factor)``.
+
+    Attributes
+    ----------
+    factor : float
+        Mass ratio plant / nominal (> 0, at most 10).
+    """
+
+    kind: ClassVar[str] = "wrong_mass"
+    factor: float
+
+    def __post_init__(self) -> None:
+        _set(self, "factor", _number(VehicleError, "WrongMass.factor", self.factor,
+                                     "a mass ratio in (0, 10]", lambda v: 0.0 < v <= 10.0))
+
+    def vehicle(self, vehicle: Vehicle) -> Vehicle:
+        """The scaled vehicle (name suffixed ``*mass<factor>``).
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The nominal vehicle.
+
+        Returns
+        -------
+        Vehicle
+        """
+        f = self.factor
+        changes: dict[str, Any] = {
+            "name": f"{vehicle.name}*mass{f:g}",
+            "mass": replace(vehicle.mass, mass=vehicle.mass.mass * f,
+                            inertia=_scaled(vehicle.mass.inertia, f))}
+        if vehicle.joint is not None:
+            changes["joint"] = replace(vehicle.joint, canopy_mass=vehicle.joint.canopy_mass * f,
+                                       canopy_inertia=_scaled(vehicle.joint.canopy_inertia, f))
+        return vehicle.replace(**changes)
+
+    def apply(self, model: ParafoilModel) -> ParafoilModel:
+        """The same formulation and options built on the scaled vehicle.
+
+        Parameters
+        ----------
+        model : ParafoilModel
+            The nominal plant.
+
+        Returns
+        -------
+        ParafoilModel
+        """
+        return build_model(self.vehicle(model.vehicle), model.formulation, model.options)
+
+
+def _scaled(m: Matrix3, f: float) -> Matrix3:
+    (a, b, c), (d, e, g), (h, i, j) = m
+    return ((f * a, f * b, f * c), (f * d, f * e, f * g), (f * h, f * i, f * j))
+
+
+Fault = StuckActuator | SlowActuator | GPSDropout | GPSSpikes | AHRSBias | Gust | WrongMass
+FAULT_KINDS: dict[str, type] = {cls.kind: cls for cls in (
+    StuckActuator, SlowActuator, GPSDropout, GPSSpikes, AHRSBias, Gust, WrongMass)}
+"""Fault classes by their ``kind`` (the ``kind`` key of a study's ``[[faults]]`` entries)."""
+
+
+def describe(faults: Sequence[Fault]) -> str:
+    """One line naming every fault with its settings (``"none"`` for no fault).
+
+    Parameters
+    ----------
+    faults : sequence of Fault
+
+    Returns
+    -------
+    str
+        The faults' :meth:`describe` joined with ``" + "``.
+    """
+    return " + ".join(f.describe() for f in faults) or "none"
+
+
+def with_seed(faults: Sequence[Fault], seed: int) -> tuple[Fault, ...]:
+    """The faults with every unseeded :class:`GPSSpikes` given a seed derived from ``seed``.
+
+    The spike seed of the fault at position ``k`` is the first word of ``SeedSequence(seed,
+    spawn_key=(SPIKE_STREAM, k))``, a stream of its own: the sensors' noise (children 0-2 of the
+    same seed) is not disturbed.
+
+    Parameters
+    ----------
+    faults : sequence of Fault
+    seed : int
+        The drop's seed (>= 0).
+
+    Returns
+    -------
+    tuple of Fault
+    """
+    out: list[Fault] = []
+    for k, fault in enumerate(faults):
+        if isinstance(fault, GPSSpikes) and fault.seed is None:
+            sequence = np.random.SeedSequence(seed, spawn_key=(SPIKE_STREAM, k))
+            fault = replace(fault, seed=int(sequence.generate_state(1)[0]))
+        out.append(fault)
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------- in the loop
+class _StuckActuator:
+    """The plant actuator with stuck inputs: the healthy actuator moves as it would without the
+    fault (so the free input or the free side's servo does what it would have done), then the
+    stuck inputs are overwritten in what the plant gets."""
+
+    def __init__(self, inner: Actuator, stuck: Sequence[StuckActuator]) -> None:
+        self.inner = inner
+        self.spec = inner.spec
+        self.dt = inner.dt
+        self.stuck = tuple(stuck)
+        self.reset(inner.u)
+
+    @property
+    def u(self) -> Array:
+        """Deflection ``[delta_s, delta_a]`` the plant has now."""
+        return self._applied.copy()
+
+    def reset(self, u0: npt.ArrayLike = (0.0, 0.0)) -> None:
+        """Set the deflection, release the stuck inputs and set the step count to zero."""
+        self.inner.reset(u0)
+        self._applied = self.inner.u.copy()
+        self._k = 0
+        self._held: dict[int, float] = {}
+
+    def step(self, command: npt.ArrayLike) -> ActuatorOutput:
+        """One plant step; step ``k`` starts at ``k dt`` s."""
+        t = self._k * self.dt
+        self._k += 1
+        out = self.inner.step(command)
+        u = out.u.copy()
+        for j, fault in enumerate(self.stuck):
+            if t < fault.t0 - TIME_TOL:
+                continue
+            if j not in self._held:
+                self._held[j] = fault.deflection if fault.deflection is not None \
+                    else _channel(self._applied, fault.channel)
+            u = _set_channel(u, fault.channel, self._held[j])
+        self._applied = np.clip(u, INPUT_LOWER, INPUT_UPPER)
+        return ActuatorOutput(u=self._applied.copy(), saturated=out.saturated)
+
+
+def _channel(u: Array, channel: str) -> float:
+    if channel == "delta_s":
+        return float(u[0])
+    if channel == "delta_a":
+        return float(u[1])
+    return float(u[0] - 0.5 * u[1]) if channel == "left" else float(u[0] + 0.5 * u[1])
+
+
+def _set_channel(u: Array, channel: str, value: float) -> Array:
+    out = u.copy()
+    if channel == "delta_s":
+        out[0] = value
+    elif channel == "delta_a":
+        out[1] = value
+    else:
+        left, right = u[0] - 0.5 * u[1], u[0] + 0.5 * u[1]
+        if channel == "left":
+            left = value
+        else:
+            right = value
+        out[:] = (0.5 * (left + right), right - left)
+    return out
+
+
+class FaultInjector:
+    """The faults of one flight, applied by :func:`~mpc_parafoil.flight.fly` at its hooks.
+
+    Parameters
+    ----------
+    faults : sequence of Fault
+        Any number; several of a kind compose (mass and slowness factors multiply, gusts and
+        attitude biases add, dropouts and spikes join, stuck inputs apply in order).
+    t_max : float
+        Longest flight, s (spikes are drawn up to it).
+
+    Raises
+    ------
+    SimulationError
+        If an entry is not a fault.
+    SensorError
+        If a :class:`GPSSpikes` has no seed.
+    """
+
+    def __init__(self, faults: Sequence[Fault], t_max: float) -> None:
+        items = tuple(faults)
+        for i, fault in enumerate(items):
+            if not isinstance(fault, tuple(FAULT_KINDS.values())):
+                raise SimulationError(f"faults[{i}]: expected a fault of mpc_parafoil.faults "
+                                      f"({', '.join(c.__name__ for c in FAULT_KINDS.values())})"
+                                      f", got {type(fault).__name__}")
+        self.faults = items
+        self._stuck = [f for f in items if isinstance(f, StuckActuator)]
+        self._slow = [f for f in items if isinstance(f, SlowActuator)]
+        self._dropouts = [f for f in items if isinstance(f, GPSDropout)]
+        self._biases = [f for f in items if isinstance(f, AHRSBias)]
+        self._gusts = [f for f in items if isinstance(f, Gust)]
+        self._masses = [f for f in items if isinstance(f, WrongMass)]
+        times, offsets = [], []
+        for spikes in (f for f in items if isinstance(f, GPSSpikes)):
+            t_k, d_k = spikes.spikes(t_max)
+            times += [(t, t + spikes.duration) for t in t_k]
+            offsets += list(d_k)
+        self.spike_windows: list[tuple[float, float]] = times
+        """``[t_k, t_k + duration)`` of every spike, s."""
+        self.spike_offsets: list[Array] = offsets
+        """Position offset of every spike, NEU m."""
+        self._fix: tuple[float, Array, Array, Array] | None = None  # t, position, velocity, wind
+        self._last: tuple[float, Array, Array, Array] | None = None
+
+    # -------------------------------------------------------------- plant
+    def plant(self, model: ParafoilModel) -> ParafoilModel:
+        """The plant with every :class:`WrongMass` applied (``model`` itself when none)."""
+        factor = math.prod(f.factor for f in self._masses)
+        return WrongMass(factor).apply(model) if self._masses else model
+
+    def actuator(self, actuator: Actuator) -> Any:
+        """The plant actuator with the slow and stuck faults (``actuator`` itself when none)."""
+        factor = math.prod(f.factor for f in self._slow)
+        act = SlowActuator(factor).apply(actuator) if self._slow else actuator
+        return _StuckActuator(act, self._stuck) if self._stuck else act
+
+    def gust(self, t: float) -> Array:
+        """Sum of the gusts at ``t`` (s), NEU m/s; added to the wind the plant flies in."""
+        total = np.zeros(3)
+        for g in self._gusts:
+            total += g.at(t)
+        return total
+
+    # -------------------------------------------------------------- sensors
+    def _dropout(self, t: float) -> bool:
+        return any(f.active(t) for f in self._dropouts)
+
+    def _spike(self, t: float) -> Array:
+        total = np.zeros(3)
+        for (a, b), d in zip(self.spike_windows, self.spike_offsets, strict=True):
+            if a - TIME_TOL <= t < b - TIME_TOL:
+                total += d
+        return total
+
+    def _bias(self, t: float) -> Array:
+        total = np.zeros(3)
+        for f in self._biases:
+            if t >= f.t0 - TIME_TOL:
+                total += f.bias
+        return total
+
+    def measurements(self, readings: list[Measurement]) -> list[Measurement]:
+        """The readings delivered to the navigation: dropouts removed, spikes and biases added.
+
+        Parameters
+        ----------
+        readings : list of Measurement
+            What the sensors delivered at one step; each judged by its ``t_valid``.
+
+        Returns
+        -------
+        list of Measurement
+            The same order; corrupted readings are new objects with the same times and sigma.
+        """
+        out = []
+        for m in readings:
+            if m.kind.startswith("gps") and self._dropout(m.t_valid):
+                continue
+            if m.kind == "gps_position":
+                d = self._spike(m.t_valid)
+                if np.any(d):
+                    m = replace(m, value=m.value + d)
+            elif m.kind == "ahrs_attitude":
+                b = self._bias(m.t_valid)
+                if np.any(b):
+                    value = m.value + b
+                    value[2] = wrap_angle(value[2])
+                    m = replace(m, value=value)
+            out.append(m)
+        return out
+
+    def perfect_estimate(self, estimate: Estimate) -> Estimate:
+        """The sensor faults as perfect navigation reports them (see the module docstring).
+
+        Call once per navigation step, in time order.
+
+        Parameters
+        ----------
+        estimate : Estimate
+            The truth from :class:`~mpc_parafoil.navigation.PerfectNavigation`.
+
+        Returns
+        -------
+        Estimate
+            ``estimate`` itself when no sensor fault acts at its time.
+        """
+        t = estimate.t
+        x, wind = estimate.x, estimate.wind
+        if self._dropout(t):
+            if self._fix is None:
+                self._fix = self._last if self._last is not None else \
+                    (t, x[:3].copy(), measurement_model("gps_velocity", x), wind.copy())
+            t_fix, p_fix, v_fix, w_fix = self._fix
+            x = x.copy()
+            x[:2] = p_fix[:2] + v_fix[:2] * (t - t_fix)
+            wind = w_fix.copy()
+        else:
+            self._fix = None
+            if self._dropouts:
+                self._last = (t, x[:3].copy(), measurement_model("gps_velocity", x), wind.copy())
+            d = self._spike(t)
+            if np.any(d):
+                x = x.copy()
+                x[:3] += d
+        b = self._bias(t)
+        if np.any(b):
+            x = x.copy()
+            x[3:6] += b
+        if x is estimate.x:
+            return estimate
+        return replace(estimate, x=x, wind=wind)
+
+    def record(self, t_end: float) -> dict[str, Any]:
+        """What the flight log's ``meta`` keeps: descriptions and the spike times.
+
+        Parameters
+        ----------
+        t_end : float
+            End of the flight, s.
+
+        Returns
+        -------
+        dict
+            ``faults`` (one-line description) and ``gps_spike_times`` (s, up to ``t_end``).
+        """
+        return {"faults": describe(self.faults),
+                "gps_spike_times": [a for a, _ in self.spike_windows if a <= t_end]}
