@@ -18,6 +18,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -32,6 +33,7 @@ import numpy.typing as npt
 from mpc_parafoil.errors import ModelError, MpcParafoilError
 
 __all__ = [
+    "HOST_FLAGS",
     "CompileError",
     "NativeFunction",
     "cache_dir",
@@ -61,11 +63,30 @@ def find_compiler() -> str:
     raise CompileError("C compiler: expected cc, gcc or clang on the PATH (or $CC), got none")
 
 
+HOST_FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffp-contract=off")
+"""Flags for code that runs on this machine only (the host-side hot paths): the instruction set of
+the compiling CPU (its vector units), with floating-point contraction off so no multiply-add is
+fused: without ``-ffast-math`` the results are then bit for bit those of ``-O2`` on any machine
+(``tests/test_jit.py`` checks it). Libraries built with them are cached under a key that includes
+the CPU's identity, so a cache folder shared between machines never hands one CPU another's code."""
+
+
+def _host_tag() -> str:
+    """The CPU's model name and feature flags (``/proc/cpuinfo``), else the platform's name."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        lines = []
+    keep = [ln for ln in lines if ln.startswith(("model name", "flags", "Features", "CPU part"))]
+    return "\n".join(dict.fromkeys(keep)) or f"{platform.machine()} {platform.processor()}"
+
+
 def library(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> Path:
     """Path of the shared library of ``f``, compiling it only if the cache does not hold it.
 
-    The cache key is the SHA-256 of the generated C source, the flags and the compiler name, so
-    the same Function (in any process) maps to the same file. Compilation writes to
+    The cache key is the SHA-256 of the generated C source, the flags and the compiler name (and,
+    with ``-march=native``, the CPU's identity), so the same Function (in any process) maps to the
+    same file. Compilation writes to
     process-unique temporary names and renames atomically, so concurrent processes are safe.
 
     Raises
@@ -80,7 +101,8 @@ def library(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> Path:
         gen.add(f)
         gen.generate(tmp + os.sep)
         source = (Path(tmp) / cname).read_text()
-    key = hashlib.sha256((source + " ".join(flags) + cc).encode()).hexdigest()[:16]
+    host = _host_tag() if "-march=native" in flags else ""
+    key = hashlib.sha256((source + " ".join(flags) + cc + host).encode()).hexdigest()[:16]
     folder = cache_dir()
     lib = folder / f"{f.name()}_{key}.so"
     if lib.exists():

@@ -15,7 +15,7 @@ from numpy.testing import assert_allclose
 
 from mpc_parafoil import build_model, load_vehicle
 from mpc_parafoil.integrators import rk4_step, rk4_steps
-from mpc_parafoil.jit import CompileError, native
+from mpc_parafoil.jit import HOST_FLAGS, CompileError, native
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.simulate import ControlSchedule, Simulator, release_state, simulate_batch
 
@@ -44,6 +44,26 @@ def test_native_call_equals_casadi_call(rigid6: ParafoilModel) -> None:
         nat([x0, u, w, np.full(50, 0.01)], [out.T])
     with pytest.raises(ValueError, match="expected 4 inputs and 1 outputs, got 3 and 1"):
         nat([x0, u, w], [out])
+
+
+@pytest.mark.cc
+def test_host_flags_give_the_bits_of_o2(rigid6: ParafoilModel) -> None:
+    """-O3 -march=native without contraction: the same doubles as -O2 (no fused multiply-add)."""
+    if not _compiles():
+        pytest.skip("no C compiler")
+    f = rk4_steps(rk4_step(rigid6), 50)
+    try:
+        host = native(f, HOST_FLAGS)
+    except CompileError:
+        pytest.skip("the compiler takes no -march=native")
+    x0 = release_state(400.0)
+    x0[3:6] += [0.2, -0.1, 0.05]
+    u = np.tile([0.3, -0.2], (50, 1))
+    w = np.tile([1.0, 2.0, 0.0], (50, 1))
+    outs = [np.empty((50, 12)), np.empty((50, 12))]
+    for nat, out in zip((native(f), host), outs, strict=True):
+        nat([x0, u, w, np.full(50, 0.01)], [out])
+    assert np.array_equal(outs[0], outs[1]), f"max diff {abs(outs[0] - outs[1]).max()}"
 
 
 @pytest.mark.cc

@@ -454,9 +454,15 @@ class NonlinearMPC:
         self._step_lin = step_lin
         if s.compile:
             try:
-                from mpc_parafoil.jit import native
+                from mpc_parafoil.jit import HOST_FLAGS, CompileError, native
 
-                self._lin_native = native(step_lin)
+                if self._condensed:  # host-only code: this CPU's vector units, -O3
+                    try:
+                        self._lin_native = native(step_lin, HOST_FLAGS)
+                    except CompileError:  # a compiler without -march=native
+                        self._lin_native = native(step_lin)
+                else:  # the sparse data, which the generated C (-O2) reproduces bit for bit
+                    self._lin_native = native(step_lin)
                 self._def_native = native(defects)
                 self._F_native = native(F)
                 if s.solver == "sqp":
