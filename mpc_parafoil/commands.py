@@ -12,7 +12,7 @@ import math
 import shlex
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, cast
 
 import numpy as np
 
@@ -404,8 +404,9 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
         seed=args.seed, dispersion=args.dispersion, release_height=args.release_height,
         release_distance=args.release_distance,
     )
-    controllers = {"both": ("lmpc", "pp"), "all": ("lmpc", "pp", "nmpc")}.get(
-        args.controller, (args.controller,))
+    controllers = cast(tuple[Literal["lmpc", "pp", "nmpc"], ...],
+                       {"both": ("lmpc", "pp"), "all": ("lmpc", "pp", "nmpc")}.get(
+                           args.controller, (args.controller,)))
     model = _model(args.vehicle, "rigid6", False)
     results = {c: run_drop(scenario, c, model=model)
                for c in controllers}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ from numpy.testing import assert_allclose
 from mpc_parafoil.codegen import common
 from mpc_parafoil.codegen import nmpc as gen
 from mpc_parafoil.codegen.ctypes_controller import CNonlinearMPC, run_drop_with
+from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.drop import DropScenario, run_drop
 from mpc_parafoil.errors import SolverError
@@ -22,16 +24,18 @@ from mpc_parafoil.model import ParafoilModel
 pytestmark = [pytest.mark.cc, pytest.mark.skipif(
     shutil.which("gcc") is None or shutil.which("make") is None, reason="needs gcc and make")]
 
-C_TO_TWIN_TOL = 1e-6  # C vs the Python twin (same QPs, same OSQP settings): rounding only
-C_TO_NMPC_TOL = 1e-4  # C vs NonlinearMPC as it flies (OSQP polished): qp_eps = 1e-8
+C_TO_TWIN_TOL = 1e-6  # C vs the Python twin (same QPs, same QP solver settings): rounding only
+C_TO_NMPC_TOL = 1e-4  # C vs NonlinearMPC as it flies (OSQP: polished in Python; qp_eps = 1e-8)
+DAQP_C_TOL = 1e-10  # DAQP: the twin is the controller itself, same calls on the same data
 DROP_MISS_TOL = 1e-3  # m, miss distance of the C closed loop vs the Python closed loop
 SHORT_DROP = {"release_height": 35.0, "release_distance": 70.0}  # 13 s: the default is 23 s
 DROP_COMMAND_TOL = 1e-4  # commands of the two closed loops, step by step
 
 
-@pytest.fixture(scope="module")
-def mpc(rigid6: ParafoilModel) -> NonlinearMPC:
-    return NonlinearMPC(rigid6, DropScenario().nmpc)
+@pytest.fixture(scope="module", params=["daqp", "osqp"])
+def mpc(rigid6: ParafoilModel, request: pytest.FixtureRequest) -> NonlinearMPC:
+    """The drop's NMPC with the condensed QP on DAQP (the default) and the sparse one on OSQP."""
+    return NonlinearMPC(rigid6, replace(DropScenario().nmpc, qp_solver=request.param))
 
 
 @pytest.fixture(scope="module")
@@ -58,11 +62,27 @@ def test_builds_without_warnings_in_controller_sources(
     assert lib.static_library.is_file() and lib.shared_library.is_file()
 
 
-def test_c_matches_python_on_200_seeded_steps(report: dict[str, object]) -> None:
+def test_c_matches_python_on_200_seeded_steps(report: dict[str, object], mpc: NonlinearMPC
+                                             ) -> None:
     assert report["steps"] == 200
     assert report["max_abs_diff"] <= C_TO_TWIN_TOL  # type: ignore[operator]
     assert report["iterations_match"] == 1.0
     assert report["max_abs_diff_controller"] <= C_TO_NMPC_TOL  # type: ignore[operator]
+    if mpc.settings.qp_solver == "daqp":
+        assert report["max_abs_diff_controller"] <= DAQP_C_TOL  # type: ignore[operator]
+
+
+def test_daqp_library_carries_its_sources_and_licence(
+        built: tuple[common.GeneratedLibrary, dict[str, list[str]]], mpc: NonlinearMPC) -> None:
+    lib, _ = built
+    daqp_dir = lib.folder / "daqp"
+    if mpc.settings.qp_solver == "osqp":
+        assert not daqp_dir.exists() and (lib.folder / "osqp").is_dir()
+        return
+    assert (daqp_dir / "LICENSE").read_text().startswith("MIT License")
+    assert {f"pf_daqp_{n}" for n in DAQP_C_FILES} <= {p.name for p in daqp_dir.glob("*.c")}
+    header = lib.header.read_text()
+    assert "DAQP (dual active set)" in header and "OSQP" not in header
 
 
 def test_c_library_needs_only_libc_libm_and_never_allocates(report: dict[str, object]) -> None:

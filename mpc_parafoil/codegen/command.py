@@ -155,7 +155,7 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
         warnings = common.build(lib)
         result["static_library"] = str(lib.static_library)
         result["warnings_controller"] = len(warnings["controller"])
-        result["warnings_osqp"] = len(warnings["osqp"])
+        result["warnings_qp_solver"] = len(warnings["qp_solver"])
     if args.check:
         valgrind = not args.no_valgrind
         if args.controller == "lmpc":

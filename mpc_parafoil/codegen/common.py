@@ -277,8 +277,8 @@ def build(lib: GeneratedLibrary, jobs: int = 2) -> dict[str, list[str]]:
     -------
     dict
         The compiler's warning lines: ``"controller"`` about the generated controller sources
-        (``pf_*.c``, required to be empty by the tests) and ``"osqp"`` about OSQP's own
-        (vendored, unchanged) sources.
+        (``pf_*.c``, required to be empty by the tests) and ``"qp_solver"`` about the QP
+        solver's own (vendored, unchanged) sources: OSQP's or DAQP's.
 
     Raises
     ------
@@ -291,7 +291,7 @@ def build(lib: GeneratedLibrary, jobs: int = 2) -> dict[str, list[str]]:
     proc = _run(["make", f"-j{jobs}", "all"], lib.folder, "make")
     lines = [ln for ln in proc.stderr.splitlines() if "warning:" in ln]
     own = [ln for ln in lines if re.match(r"pf_\w+\.c:", ln)]
-    return {"controller": own, "osqp": [ln for ln in lines if ln not in own]}
+    return {"controller": own, "qp_solver": [ln for ln in lines if ln not in own]}
 
 
 def _write_rows(path: Path, rows: Array, resets: Sequence[int] = ()) -> None:

@@ -237,7 +237,8 @@ class CNonlinearMPC:
         -------
         StepResult
             ``u = [delta_s, delta_a]``; ``iterations`` counts the SQP iterations (1, more from
-            a cold start), the QPs' OSQP iterations are in ``info["qp_iterations"]``.
+            a cold start), the QPs' iterations (DAQP's active-set or OSQP's ADMM iterations, per
+            the library) are in ``info["qp_iterations"]``.
 
         Raises
         ------
@@ -306,8 +307,9 @@ _DROP_LOCK = threading.Lock()
 
 
 def _design(settings: Any) -> dict[str, Any]:
-    """Settings that define the controller (the Python-side QP solver choice left out: the
-    generated C always solves the sparse QP on OSQP)."""
+    """Settings that define the controller (the QP solver choice left out: the condensed QP on
+    DAQP and the sparse one on OSQP have the same minimiser, so either library may stand in
+    for a drop's NMPC)."""
     return {k: v for k, v in asdict(settings).items() if k != "qp_solver"}
 
 

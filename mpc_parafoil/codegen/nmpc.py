@@ -1,4 +1,4 @@
-"""C library of the nonlinear MPC's real-time iteration: CasADi C for the QP data, OSQP embedded.
+"""C library of the nonlinear MPC's real-time iteration: CasADi C for the QP data, DAQP or OSQP.
 
 The library ``pf_nmpc`` does, every step, what :meth:`NonlinearMPC.solve` does with
 ``solver="rti"``: build the initial guess (cold: the rollout of the last input; warm: the
@@ -6,19 +6,28 @@ previous solution shifted by one step), linearize, solve the QP, take the full s
 iteration; from a cold start SQP iterations up to ``max_iter`` until converged), and accept it
 or fall back. The C for
 
-* ``pf_nmpc_linearize(w, p) -> (f, grad, g, c, Px, Ax)``: the controller's own
-  ``nmpc_linearize`` (model, exact interval Jacobians, cost, constraints, Gauss-Newton Hessian);
+* ``pf_nmpc_linearize(w, p)``: the controller's own linearization (model, exact interval
+  Jacobians, cost, constraints, Gauss-Newton Hessian), with the QP condensed onto the inputs
+  and slacks (``qp_solver="daqp"``, the default: outputs
+  :data:`~mpc_parafoil.control.nmpc_qp.CONDENSED_OUTPUTS`) or as the sparse QP's data
+  (``qp_solver="osqp"``: ``f, grad, g, c, Px, Ax``);
 * ``pf_nmpc_defects(w, p) -> g``: its ``nmpc_defects`` (the primal residual after the step);
 * ``pf_nmpc_cold(p) -> w`` and ``pf_nmpc_shift(w, p) -> w``: the initial guesses, built from
   its ``nmpc_rollout`` and interval function ``F`` and checked against its ``_initial_guess``
 
 is generated from those very Functions, so a change of the NMPC's cost or model flows into the
-C. The QP is solved by OSQP's embedded code in mode 2 (``parameters="matrices"``: the values of
-``P`` and ``A`` are updated and the KKT matrix refactorized every step, ``rho`` adapts as in
-Python); the choice against CasADi's ``qrqp`` is measured in ``docs/codegen.md``. Embedded OSQP
-does not polish: the Python twin (:func:`python_twin`) is the controller with
-``qp_solver="osqp"`` (the sparse QP; the Python default condenses it onto DAQP, the same
-minimiser to the QP tolerances) set up without polishing, which the C equals to rounding.
+C. The QP solver follows the controller's ``qp_solver``:
+
+* ``"daqp"``: DAQP's C sources of the installed version (:mod:`~mpc_parafoil.codegen.daqp_sources`)
+  with its workspace on a static arena, set up at init and updated in place from a cold
+  working set every step, as :class:`~mpc_parafoil.control.nmpc_qp.CondensedQP` does in Python:
+  the Python twin (:func:`python_twin`) is the controller itself;
+* ``"osqp"``: OSQP's embedded code in mode 2 (``parameters="matrices"``: the values of ``P``
+  and ``A`` are updated and the KKT matrix refactorized every step, ``rho`` adapts as in
+  Python). Embedded OSQP does not polish: the twin is the controller set up without polishing.
+
+Either way the C equals its twin to rounding; the choice between the solvers (and against
+CasADi's ``qrqp``) is measured in ``docs/codegen.md``.
 """
 
 from __future__ import annotations
@@ -35,6 +44,7 @@ import numpy.typing as npt
 import osqp
 import scipy.sparse as sp
 
+from mpc_parafoil.codegen import nmpc_daqp_c as daqp_c
 from mpc_parafoil.codegen.common import (
     CodegenError,
     GeneratedLibrary,
@@ -42,8 +52,10 @@ from mpc_parafoil.codegen.common import (
     measure_c,
     write_project,
 )
+from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES, daqp_sources
 from mpc_parafoil.codegen.nmpc_c import SOURCE, c_array, header
 from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
+from mpc_parafoil.control.nmpc_qp import CONDENSED_OUTPUTS
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.trim import trim
 
@@ -93,9 +105,11 @@ def _check_settings(settings: NMPCSettings) -> None:
 
 
 def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> NonlinearMPC:
-    """The :class:`NonlinearMPC` whose OSQP runs with the embedded settings (no polishing).
+    """The :class:`NonlinearMPC` whose steps are those of the generated library to rounding.
 
-    Its steps are those of the generated library to rounding.
+    With ``qp_solver="daqp"`` (the default) the controller itself: the C makes the same DAQP
+    calls on the same data. With ``qp_solver="osqp"`` its OSQP runs with the embedded settings
+    (no polishing).
 
     Parameters
     ----------
@@ -104,10 +118,11 @@ def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> N
     settings : NMPCSettings, optional
         Controller settings (``solver="rti"``).
     """
-    # the sparse QP on OSQP, as the generated C solves it (not the condensed DAQP default)
-    mpc = NonlinearMPC(model, replace(settings or NMPCSettings(), qp_solver="osqp"))
+    s = settings or NMPCSettings()
+    mpc = NonlinearMPC(model, s)
     _check_settings(mpc.settings)
-    mpc._qp = embedded_solver(mpc)
+    if s.qp_solver == "osqp":  # the sparse QP on embedded OSQP's settings (no polishing)
+        mpc._qp = embedded_solver(mpc)
     return mpc
 
 
@@ -199,8 +214,12 @@ def _guess_functions(mpc: NonlinearMPC) -> list[ca.Function]:
 
 def _functions(mpc: NonlinearMPC) -> list[ca.Function]:
     w, p = ca.MX.sym("w", mpc.nw), ca.MX.sym("p", mpc.np_)
-    lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(mpc._lin(w, p)), ["w", "p"],
-                      ["f", "grad", "g", "c", "Px", "Ax"])
+    if mpc.settings.qp_solver == "daqp":  # the condensed QP's data, as the controller's
+        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(mpc._step_lin(w, p)),
+                          ["w", "p"], list(CONDENSED_OUTPUTS))
+    else:
+        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(mpc._lin(w, p)), ["w", "p"],
+                          ["f", "grad", "g", "c", "Px", "Ax"])
     defects = ca.Function(f"pf_{NAME}_defects", [w, p], [mpc._defects(w, p)], ["w", "p"],
                           ["g"])
     return [lin, defects, *_guess_functions(mpc)]
@@ -229,6 +248,8 @@ def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLib
         If the controller is not a real-time iteration, or OSQP's code generation fails.
     """
     _check_settings(mpc.settings)
+    if mpc.settings.qp_solver == "daqp":
+        return _generate_daqp(mpc, Path(folder), vehicle)
     folder = Path(folder)
     osqp_dir = folder / "osqp"
     if osqp_dir.exists():
@@ -264,6 +285,52 @@ def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLib
     write_project(lib, [f"pf_{NAME}.c", f"pf_{NAME}_funcs.c", f"osqp/{PREFIX}workspace.c",
                         *osqp_src],
                   [".", "osqp", "osqp/inc/public", "osqp/inc/private"])
+    lib.write_manifest()
+    return lib
+
+
+def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLibrary:
+    """:func:`generate` for the condensed QP on DAQP (:mod:`~mpc_parafoil.codegen.nmpc_daqp_c`)."""
+    cqp = mpc._cqp
+    if cqp is None:
+        raise CodegenError("NonlinearMPC: expected the condensed QP (qp_solver='daqp'), got none")
+    src = daqp_sources()
+    daqp_dir = folder / "daqp"
+    if daqp_dir.exists():
+        shutil.rmtree(daqp_dir)
+    for sub in ("src", "include"):
+        shutil.copytree(src / sub, daqp_dir / sub,
+                        ignore=shutil.ignore_patterns("CMakeLists.txt", "*.txt"))
+    if (src / "LICENSE").is_file():
+        shutil.copyfile(src / "LICENSE", daqp_dir / "LICENSE")
+    wrappers = []
+    for name in DAQP_C_FILES:
+        wrap = f"daqp/pf_daqp_{name}"
+        (folder / wrap).write_text(daqp_c.wrapper(name))
+        wrappers.append(wrap)
+    funcs = _functions(mpc)
+    casadi_sources(funcs, folder, f"pf_{NAME}_funcs")
+    s = mpc.settings
+    nzc = mpc.nw - mpc._ng
+    nms = len(cqp.box)
+    P = mpc._P_sp
+    source = daqp_c.SOURCE.substitute(
+        ng=mpc._ng, nc=mpc._nc, nzc=nzc, ngen=len(cqp.gen), nms=nms, nnzp=P.nnz(),
+        step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
+        iter_limit=s.qp_max_iter, rows=c_array("rows_", cqp.rows, "int"),
+        p_colind=c_array("p_colind_", P.colind(), "int"), p_row=c_array("p_row_", P.row(), "int"),
+        sz_arg=max(max(f.sz_arg() for f in funcs), 1),
+        sz_res=max(max(f.sz_res() for f in funcs), 1),
+        sz_iw=max(max(f.sz_iw() for f in funcs), 1), sz_w=max(max(f.sz_w() for f in funcs), 1))
+    (folder / f"pf_{NAME}.h").write_text(header(mpc, vehicle, ref_layout(mpc)))
+    (folder / f"pf_{NAME}.c").write_text(source)
+    (folder / f"pf_{NAME}_daqp_alloc.h").write_text(daqp_c.ALLOC_HEADER)
+    (folder / f"pf_{NAME}_daqp_alloc.c").write_text(daqp_c.ALLOC_SOURCE.substitute(
+        bytes=daqp_c.arena_bytes(nzc, mpc._nc, nms), align=daqp_c.ALIGN))
+    lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=mpc.np_ - NX, nu=NU,
+                           nz=mpc.nw, settings=settings_dict(s), layout=ref_layout(mpc))
+    write_project(lib, [f"pf_{NAME}.c", f"pf_{NAME}_funcs.c", f"pf_{NAME}_daqp_alloc.c",
+                        *wrappers], [".", "daqp/include"])
     lib.write_manifest()
     return lib
 

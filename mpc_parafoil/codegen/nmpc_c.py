@@ -77,6 +77,15 @@ def header(mpc: NonlinearMPC, vehicle: str, layout: dict[str, tuple[int, int]]) 
               "DESIGN_BRAKE": s.design_brake, "QP_EPS": s.qp_eps}
     flines = "\n".join(f"#define PF_NMPC_{k} {v!r}" for k, v in floats.items())
     names = ", ".join(mpc.model.state_names)
+    if s.qp_solver == "daqp":
+        qp_text = ("condensed onto the 2N inputs and 2N slacks (states eliminated through\n"
+                   f" * the exact interval Jacobians), DAQP (dual active set), iter_limit = "
+                   f"{s.qp_max_iter}, cold\n * working set every step.")
+        iterations = "DAQP active-set iterations, summed over the SQP iterations"
+    else:
+        qp_text = (f"sparse, OSQP embedded (matrix updates), eps = {s.qp_eps!r},\n"
+                   f" * max_iter = {s.qp_max_iter}, adaptive rho, no polishing.")
+        iterations = "OSQP (ADMM) iterations, summed over the SQP iterations"
     weights = "\n * ".join(textwrap.wrap("weights " + ", ".join(
         f"{k} = {getattr(s, k)!r}" for k in (
             "q_along", "q_cross", "q_alt", "q_heading", "r_ds", "r_da", "r_rate_ds", "r_rate_da",
@@ -93,8 +102,7 @@ def header(mpc: NonlinearMPC, vehicle: str, layout: dict[str, tuple[int, int]]) 
  * {weights}
  * limits delta_s in [{s.ds_min!r}, {s.ds_max!r}], |delta_a| <= {s.da_max!r}, rates
  * {s.rate_ds!r}, {s.rate_da!r} 1/s, |phi| <= {s.phi_max:.6g} rad (soft), airspeed >= {s.v_min!r}
- * m/s (soft). QP: OSQP embedded (matrix updates), eps = {s.qp_eps!r},
- * max_iter = {s.qp_max_iter}, adaptive rho, no polishing.
+ * m/s (soft). QP: {qp_text}
  *
  * Vector layouts (all double):
  *   x   [PF_NMPC_NX = {NX}]  the model's state now: {names}
@@ -116,7 +124,7 @@ extern "C" {{
 {lines}
 {flines}
 
-{c_api_block(NAME, "OSQP (ADMM) iterations, summed over the SQP iterations")}
+{c_api_block(NAME, iterations)}
 #ifdef __cplusplus
 }}
 #endif

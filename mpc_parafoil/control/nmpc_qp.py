@@ -47,11 +47,13 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from mpc_parafoil.control.base import SolveStatus
+from mpc_parafoil.errors import SolverError
 
-__all__ = ["CONDENSED_OUTPUTS", "CondensedQP", "QPResult", "condensed_linearization"]
+__all__ = ["CONDENSED_OUTPUTS", "CondensedQP", "QPResult", "box_rows", "condensed_linearization"]
 
 Array = npt.NDArray[np.float64]
 DAQP_INF = 1e30  # DAQP's "no bound"
+DAQP_EQ_REDUCTION_OFF = -1  # keep equality rows as constraints: no allocation in updates
 CONDENSED_OUTPUTS = ("f", "grad", "g", "c", "Px", "Pc", "qc", "Ac", "lc", "uc", "T", "t")
 """Outputs of :func:`condensed_linearization`, in order."""
 
@@ -156,7 +158,14 @@ class CondensedQP:
 
     Rows of ``J_c`` that bound a single variable of ``z`` with coefficient 1 (the input box,
     ``S >= 0``) go to DAQP as simple bounds, which it handles without a row of its
-    constraint matrix (checked on every call: a row whose coefficient is not 1 stays general).
+    constraint matrix; the structure is read off the sparsity once (a bound row whose
+    coefficient is not 1 at a solve fails that solve, which does not happen for the box and
+    slack rows, whose derivative is 1 by construction).
+
+    One DAQP workspace is set up at construction (placeholder data: ``H = I``, zero rows,
+    infinite bounds) and updated in place with every QP, from a cold working set (all
+    constraints inactive): the same calls, on the same memory layouts, as the generated C
+    (``mpc_parafoil/codegen/nmpc_daqp_c.py``), which therefore reproduces these solves.
 
     Parameters
     ----------
@@ -174,44 +183,38 @@ class CondensedQP:
                  iter_limit: int) -> None:
         self.nw = int(P_sparsity.shape[1])
         self.iter_limit = iter_limit
-        # simple-bound rows: one structural nonzero, in a column of z; at most one per column
-        jr = np.array(Jc_sparsity.row())
-        jcol = np.repeat(np.arange(self.nw), np.diff(Jc_sparsity.colind()))
-        counts = np.bincount(jr, minlength=Jc_sparsity.shape[0])
-        single = {int(r): int(c) - ng for r, c in zip(jr, jcol, strict=True)
-                  if counts[r] == 1 and c >= ng}
-        first: dict[int, int] = {}
-        for r, zc in sorted(single.items()):
-            first.setdefault(zc, r)
-        nz = self.nw - ng
-        if sorted(first) == list(range(nz)):  # every z has one: DAQP's simple bounds
-            self._box = np.array([first[j] for j in range(nz)], dtype=np.intp)
-            self._gen = np.setdiff1d(np.arange(Jc_sparsity.shape[0]), self._box)
-        else:
-            self._box = np.zeros(0, dtype=np.intp)
-            self._gen = np.arange(Jc_sparsity.shape[0])
+        self.box, self.gen = box_rows(Jc_sparsity, ng)
+        nz, nc = self.nw - ng, int(Jc_sparsity.shape[0])
+        self.rows = np.concatenate([self.box, self.gen])
         rows, colind = np.array(P_sparsity.row()), np.array(P_sparsity.colind())
         self._P = sp.csc_matrix((np.zeros(len(rows)), rows, colind), shape=P_sparsity.shape)
         cols = np.repeat(np.arange(self.nw), np.diff(colind))
         self._diag = np.flatnonzero(rows == cols)
         self._diag_at = rows[self._diag]
-        self._sense: npt.NDArray[np.int32] | None = None
+        self._sense = np.zeros(nc, dtype=np.intc)
+        self._model = daqp.Model()
+        self._model.settings = {"iter_limit": iter_limit, "eq_reduction": DAQP_EQ_REDUCTION_OFF}
+        flag, _ = self._model.setup(np.eye(nz), np.zeros(nz), np.zeros((len(self.gen), nz)),
+                                    np.full(nc, DAQP_INF), np.full(nc, -DAQP_INF), self._sense)
+        if flag < 0:
+            raise SolverError(f"DAQP setup: expected a non-negative exit flag, got {flag}")
 
     def solve(self, outs: list[Array]) -> QPResult:
         """Solve the QP given the buffers of :data:`CONDENSED_OUTPUTS` (``Pc`` and ``Ac``
         column-major, as CasADi returns them)."""
         _f, _grad, _g, _c, Px, Pcv, qc, Acv, lc, uc, Tv, t = outs
         nz, nc = len(qc), len(lc)
-        Pc = Pcv.reshape(nz, nz, order="F")
         Ac = Acv.reshape(nc, nz, order="F")
-        box, gen = self._box, self._gen
+        box, gen, rows = self.box, self.gen, self.rows
         if box.size and not np.all(Ac[box, np.arange(nz)] == 1.0):
-            box, gen = box[:0], np.arange(nc)
-        if self._sense is None or len(self._sense) != nc:
-            self._sense = np.zeros(nc, dtype=np.int32)
-        rows = np.concatenate([box, gen])
-        z, _fv, flag, info = daqp.solve(Pc, qc, np.ascontiguousarray(Ac[gen]), uc[rows],
-                                        lc[rows], self._sense, iter_limit=self.iter_limit)
+            return QPResult(SolveStatus.FAILED, None, None, float("nan"), 0, 0)
+        # H as the C passes it: the column-major buffer read row by row (P_c^T = P_c)
+        flag = self._model.update(H=Pcv.reshape(nz, nz), f=qc, A=np.ascontiguousarray(Ac[gen]),
+                                  bupper=uc[rows], blower=lc[rows], sense=self._sense)
+        if flag < 0:
+            return QPResult(_DAQP_STATUS.get(int(flag), SolveStatus.FAILED), None, None,
+                            float("nan"), 0, int(flag))
+        z, _fv, flag, info = self._model.solve()
         its = int(info.get("iterations", 0))
         status = _DAQP_STATUS.get(int(flag), SolveStatus.FAILED)
         if status is not SolveStatus.SOLVED or not np.all(np.isfinite(z)):
@@ -229,6 +232,43 @@ class CondensedQP:
         Pd[self._diag_at] -= Px[self._diag] * d[self._diag_at]
         # NLP stationarity with the QP's multipliers: -P d on the state rows, r - P d on z's
         # (r: the condensed QP's own stationarity residual)
-        Pd[ng:] -= Pc @ z + qc + Ac.T @ yc
+        Pd[ng:] -= Pcv.reshape(nz, nz, order="F") @ z + qc + Ac.T @ yc
         return QPResult(SolveStatus.SOLVED, d, yc, float(np.max(np.abs(Pd))), its, int(flag))
 
+
+def box_rows(Jc_sparsity: ca.Sparsity, ng: int) -> tuple[npt.NDArray[np.intp],
+                                                          npt.NDArray[np.intp]]:
+    """Rows of ``J_c`` that DAQP takes as simple bounds of ``z``, and the general rows.
+
+    A row qualifies when its only structural nonzero is in a column of ``z`` (after the ``ng``
+    state columns); when every variable of ``z`` has one (the first, if several), those are the
+    simple bounds ``box[j]`` of ``z_j``, else there are none.
+
+    Parameters
+    ----------
+    Jc_sparsity : casadi.Sparsity
+        Pattern of ``J_c`` (nc x nw).
+    ng : int
+        Number of state entries in ``w``.
+
+    Returns
+    -------
+    box : (nz,) or (0,) int array
+        The bound row of each ``z_j``.
+    gen : int array
+        The other rows, in order.
+    """
+    nw, nc = int(Jc_sparsity.shape[1]), int(Jc_sparsity.shape[0])
+    jr = np.array(Jc_sparsity.row())
+    jcol = np.repeat(np.arange(nw), np.diff(Jc_sparsity.colind()))
+    counts = np.bincount(jr, minlength=nc)
+    single = {int(r): int(c) - ng for r, c in zip(jr, jcol, strict=True)
+              if counts[r] == 1 and c >= ng}
+    first: dict[int, int] = {}
+    for r, zc in sorted(single.items()):
+        first.setdefault(zc, r)
+    nz = nw - ng
+    if sorted(first) == list(range(nz)):  # every z has one: DAQP's simple bounds
+        box = np.array([first[j] for j in range(nz)], dtype=np.intp)
+        return box, np.setdiff1d(np.arange(nc), box).astype(np.intp)
+    return np.zeros(0, dtype=np.intp), np.arange(nc, dtype=np.intp)

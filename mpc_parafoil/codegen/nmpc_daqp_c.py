@@ -1,0 +1,493 @@
+"""C text of the NMPC library on the condensed QP: the step ``pf_nmpc.c`` and DAQP's static arena.
+
+Used by :func:`mpc_parafoil.codegen.nmpc.generate` when the controller's ``qp_solver`` is
+``"daqp"`` (the default). The step mirrors :meth:`NonlinearMPC.solve` with ``solver="rti"`` and
+:class:`~mpc_parafoil.control.nmpc_qp.CondensedQP`: the generated condensed linearization gives
+the dense QP in the inputs and slacks, one DAQP workspace set up at init is updated with it from
+a cold working set and solved, and the step is expanded through the forward recursion
+``dX = T z + t``.
+
+DAQP allocates its workspace with ``malloc`` and ``calloc`` while it is set up (in
+``pf_nmpc_init``) and never after. Its translation units are compiled through wrappers that
+include ``pf_nmpc_daqp_alloc.h`` first, which maps those calls onto a static arena sized here
+from DAQP's allocation sizes: the library then has no heap calls at all (``nm -u``), and the
+arena is part of ``static_ram_bytes``.
+"""
+
+from __future__ import annotations
+
+from string import Template
+
+__all__ = ["ALLOC_HEADER", "ALLOC_SOURCE", "SOURCE", "arena_bytes", "wrapper"]
+
+ALIGN = 16
+
+
+def arena_bytes(n: int, m: int, ms: int) -> int:
+    """Bytes of DAQP's workspace for ``n`` variables, ``m`` constraints (``ms`` simple bounds),
+    no soft constraints: the allocations of ``allocate_daqp_workspace``,
+    ``allocate_daqp_ldp`` (with ``R^-1`` and ``v``) and the settings, each rounded up to
+    :data:`ALIGN`, plus a quarter and 4 KiB of margin.
+
+    Parameters
+    ----------
+    n, m, ms : int
+        Variables, constraints (bounds included) and simple bounds.
+    """
+    d, i = 8, 4
+    sizes = [(n + 1) * d] * 5 + [(n + 1) * i, (n + 1) * (n + 2) // 2 * d, n * d, n * d, n * i]
+    sizes += [m * d, n * (m - ms) * d, max(m - ms, 1) * d, m * d, m * d, m * i,
+              (n + 1) * n // 2 * d, n * d, 512]
+    total = sum((s + ALIGN - 1) // ALIGN * ALIGN for s in sizes)
+    return (total + total // 4 + 4096 + 4095) // 4096 * 4096
+
+
+ALLOC_HEADER = """/* pf_nmpc_daqp_alloc.h: DAQP's heap calls mapped onto a static arena. Generated.
+   Included first by the wrappers of DAQP's sources (daqp/pf_daqp_*.c) only. */
+#ifndef PF_NMPC_DAQP_ALLOC_H
+#define PF_NMPC_DAQP_ALLOC_H
+
+#include <stddef.h>
+#include <stdlib.h>
+
+void *pf_nmpc_daqp_malloc(size_t size);
+void *pf_nmpc_daqp_calloc(size_t count, size_t size);
+void pf_nmpc_daqp_free(void *ptr);
+
+#define malloc(size) pf_nmpc_daqp_malloc(size)
+#define calloc(count, size) pf_nmpc_daqp_calloc(count, size)
+#define free(ptr) pf_nmpc_daqp_free(ptr)
+
+#endif /* PF_NMPC_DAQP_ALLOC_H */
+"""
+
+ALLOC_SOURCE = Template("""/* pf_nmpc_daqp_alloc.c: the static arena of DAQP's workspace. Generated.
+   DAQP allocates only while pf_nmpc_init sets its workspace up; nothing is ever released
+   (the workspace lives as long as the program), so free does nothing. */
+#include <string.h>
+
+#include "pf_nmpc_daqp_alloc.h"
+
+#define ARENA_BYTES ${bytes}
+#define ALIGN ${align}
+
+static double arena_[ARENA_BYTES / sizeof(double)];
+static size_t used_ = 0;
+
+void *pf_nmpc_daqp_malloc(size_t size)
+{
+    size_t take = (size + ALIGN - 1) / ALIGN * ALIGN;
+    void *ptr;
+    if (take == 0 || take > ARENA_BYTES - used_) {
+        return NULL;
+    }
+    ptr = (char *)arena_ + used_;
+    used_ += take;
+    return ptr;
+}
+
+void *pf_nmpc_daqp_calloc(size_t count, size_t size)
+{
+    void *ptr;
+    if (size != 0 && count > (size_t)-1 / size) {
+        return NULL;
+    }
+    ptr = pf_nmpc_daqp_malloc(count * size);
+    if (ptr != NULL) {
+        memset(ptr, 0, count * size);
+    }
+    return ptr;
+}
+
+void pf_nmpc_daqp_free(void *ptr)
+{
+    (void)ptr;
+}
+
+size_t pf_nmpc_daqp_arena_used(void)
+{
+    return used_;
+}
+""")
+
+
+def wrapper(name: str) -> str:
+    """The wrapper translation unit of DAQP's ``src/<name>``."""
+    return (f"/* DAQP's {name} with its heap calls on the static arena. Generated. */\n"
+            f"#include \"pf_nmpc_daqp_alloc.h\"\n#include \"src/{name}\"\n")
+
+
+SOURCE = Template("""/* pf_nmpc.c: the NMPC RTI step, condensed QP on DAQP. Generated. */
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#include "api.h"
+#include "pf_nmpc.h"
+#include "pf_nmpc_funcs.h"
+#include "utils.h"
+
+#define NW PF_NMPC_NW
+#define NP (PF_NMPC_NX + PF_NMPC_NREF)
+#define NH PF_NMPC_N
+#define NG ${ng}
+#define NCON ${nc}
+#define NZC ${nzc}
+#define NGEN ${ngen}
+#define NMS ${nms}
+#define NUN (PF_NMPC_NU * NH)
+#define NNZP ${nnzp}
+#define IU PF_NMPC_Z_U
+#define STEP_TOL ${step_tol}
+#define KKT_TOL ${kkt_tol}
+#define MAX_SQP ${max_iter}
+#define QP_ITER_LIMIT ${iter_limit}
+
+${rows}
+${p_colind}
+${p_row}
+
+static double w_[NW];
+static double p_[NP];
+/* the outputs of pf_nmpc_linearize: f, grad, g, c, Px, Pc, qc, Ac, lc, uc, T, t */
+static double f_[1];
+static double grad_[NW];
+static double g_[NG];
+static double c_[NCON];
+static double px_[NNZP];
+static double pc_[NZC * NZC];
+static double qc_[NZC];
+static double ac_[NCON * NZC];
+static double lc_[NCON];
+static double uc_[NCON];
+static double tm_[NG * NUN];
+static double tv_[NG];
+/* DAQP's problem: A row-major, the simple bounds first */
+static double a_[NGEN * NZC > 0 ? NGEN * NZC : 1];
+static double bu_[NCON];
+static double bl_[NCON];
+static int sense_[NCON];
+static double z_[NZC];
+static double lam_[NCON];
+static double d_[NW];
+static double pd_[NW];
+static double yc_[NCON];
+static double plan_[NH * PF_NMPC_NU];
+static const casadi_real *arg_[${sz_arg}];
+static casadi_real *res_[${sz_res}];
+static casadi_int iw_[${sz_iw}];
+static casadi_real work_[${sz_w}];
+static DAQPWorkspace daqp_;
+static DAQPProblem qp_;
+static int daqp_ready_ = 0;
+static int have_w_ = 0;
+static int plan_start_ = 0;
+static int plan_len_ = 0;
+static int fallbacks_ = 0;
+
+static int finite_all(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* DAQP's workspace, set up once on placeholder data (H = I, zero rows, no bounds) as
+   mpc_parafoil.control.nmpc_qp.CondensedQP does; every step updates it in place */
+static int setup_qp(void)
+{
+    int i;
+    memset(pc_, 0, sizeof pc_);
+    for (i = 0; i < NZC; i++) {
+        pc_[i * NZC + i] = 1.0;
+    }
+    memset(qc_, 0, sizeof qc_);
+    memset(a_, 0, sizeof a_);
+    memset(sense_, 0, sizeof sense_);
+    for (i = 0; i < NCON; i++) {
+        bu_[i] = DAQP_INF;
+        bl_[i] = -DAQP_INF;
+    }
+    memset(&daqp_, 0, sizeof daqp_);
+    memset(&qp_, 0, sizeof qp_);
+    qp_.n = NZC;
+    qp_.m = NCON;
+    qp_.ms = NMS;
+    qp_.H = pc_;
+    qp_.f = qc_;
+    qp_.A = a_;
+    qp_.bupper = bu_;
+    qp_.blower = bl_;
+    qp_.sense = sense_;
+    qp_.break_points = NULL;
+    qp_.nh = 0;
+    qp_.problem_type = 0;
+    allocate_daqp_settings(&daqp_);
+    if (daqp_.settings == NULL) {
+        return 1;
+    }
+    daqp_.settings->iter_limit = QP_ITER_LIMIT;
+    daqp_.settings->eq_reduction = DAQP_EQ_REDUCTION_OFF;
+    if (setup_daqp(&qp_, &daqp_, NULL) < 0) {
+        return 1;
+    }
+    return 0;
+}
+
+int pf_nmpc_init(void)
+{
+    if (!daqp_ready_) {
+        if (setup_qp() != 0) {
+            return 1;
+        }
+        daqp_ready_ = 1;
+    }
+    pf_nmpc_reset();
+    fallbacks_ = 0;
+    return 0;
+}
+
+void pf_nmpc_reset(void)
+{
+    have_w_ = 0;
+    plan_start_ = 0;
+    plan_len_ = 0;
+}
+
+const double *pf_nmpc_solution(void)
+{
+    return w_;
+}
+
+static void fallback(double *u, pf_nmpc_info *info, int status)
+{
+    fallbacks_++;
+    have_w_ = 0;
+    if (plan_len_ > 1) {
+        plan_start_++;
+        plan_len_--;
+        u[0] = plan_[PF_NMPC_NU * plan_start_];
+        u[1] = plan_[PF_NMPC_NU * plan_start_ + 1];
+        info->fallback = PF_NMPC_FALLBACK_SHIFTED_PLAN;
+    } else {
+        plan_len_ = 0;
+        u[0] = PF_NMPC_DESIGN_BRAKE;
+        u[1] = 0.0;
+        info->fallback = PF_NMPC_FALLBACK_SAFE_COMMAND;
+    }
+    info->status = status;
+    info->cost = NAN;
+    info->primal_residual = NAN;
+    info->dual_residual = NAN;
+    info->fallbacks = fallbacks_;
+}
+
+/* the initial guess: the rollout of the (clipped) last input, or the shifted solution */
+static void initial_guess(void)
+{
+    static double shifted[NW];
+    arg_[0] = p_;
+    res_[0] = w_;
+    if (!have_w_) {
+        pf_nmpc_cold(arg_, res_, iw_, work_, 0);
+        return;
+    }
+    arg_[0] = w_;
+    arg_[1] = p_;
+    res_[0] = shifted;
+    pf_nmpc_shift(arg_, res_, iw_, work_, 0);
+    memcpy(w_, shifted, sizeof shifted);
+}
+
+static int qp_status(int exitflag)
+{
+    switch (exitflag) {
+    case 1: return PF_NMPC_STATUS_SOLVED;
+    case 2: return PF_NMPC_STATUS_SOLVED_INACCURATE;
+    case -1:
+    case -3: return PF_NMPC_STATUS_INFEASIBLE;
+    case -4: return PF_NMPC_STATUS_MAX_ITER;
+    default: return PF_NMPC_STATUS_FAILED;
+    }
+}
+
+/* the condensed QP: fill DAQP's data, solve from a cold working set, expand the step into d_
+   and the multipliers into yc_; returns PF_NMPC_STATUS_SOLVED or why not */
+static int solve_qp(int *iterations)
+{
+    DAQPResult res;
+    int flag;
+    int i;
+    int j;
+    for (j = 0; j < NMS; j++) {
+        if (ac_[rows_[j] + (size_t)j * NCON] != 1.0) {
+            return PF_NMPC_STATUS_FAILED;
+        }
+    }
+    for (i = 0; i < NGEN; i++) {
+        for (j = 0; j < NZC; j++) {
+            a_[(size_t)i * NZC + j] = ac_[rows_[NMS + i] + (size_t)j * NCON];
+        }
+    }
+    for (i = 0; i < NCON; i++) {
+        bu_[i] = uc_[rows_[i]];
+        bl_[i] = lc_[rows_[i]];
+    }
+    flag = daqp_update_ldp(DAQP_UPDATE_Rinv | DAQP_UPDATE_M | DAQP_UPDATE_v | DAQP_UPDATE_d
+                           | DAQP_UPDATE_sense, &daqp_, &qp_);
+    if (flag < 0) {
+        return qp_status(flag);
+    }
+    memset(&res, 0, sizeof res);
+    res.x = z_;
+    res.lam = lam_;
+    daqp_solve(&res, &daqp_);
+    *iterations = res.iter;
+    if (qp_status(res.exitflag) != PF_NMPC_STATUS_SOLVED || !finite_all(z_, NZC)) {
+        return res.exitflag == 1 ? PF_NMPC_STATUS_FAILED : qp_status(res.exitflag);
+    }
+    for (i = 0; i < NCON; i++) {
+        yc_[rows_[i]] = lam_[i];
+    }
+    for (i = 0; i < NG; i++) {
+        double v = 0.0;
+        for (j = 0; j < NUN; j++) {
+            v += tm_[i + (size_t)j * NG] * z_[j];
+        }
+        d_[i] = v + tv_[i];
+    }
+    memcpy(d_ + NG, z_, sizeof z_);
+    return PF_NMPC_STATUS_SOLVED;
+}
+
+/* the NLP's stationarity residual with the QP's multipliers (CondensedQP's dual residual) */
+static double dual_residual(void)
+{
+    double dual = 0.0;
+    int i;
+    int j;
+    int k;
+    memset(pd_, 0, sizeof pd_);
+    for (j = 0; j < NW; j++) {
+        for (k = p_colind_[j]; k < p_colind_[j + 1]; k++) {
+            i = p_row_[k];
+            pd_[i] += px_[k] * d_[j];
+            if (i != j) {
+                pd_[j] += px_[k] * d_[i];
+            }
+        }
+    }
+    for (j = 0; j < NZC; j++) {
+        double r = qc_[j];
+        for (i = 0; i < NZC; i++) {
+            r += pc_[i + (size_t)j * NZC] * z_[i];
+        }
+        for (i = 0; i < NCON; i++) {
+            r += ac_[i + (size_t)j * NCON] * yc_[i];
+        }
+        pd_[NG + j] -= r;
+    }
+    for (i = 0; i < NW; i++) {
+        dual = fmax(dual, fabs(pd_[i]));
+    }
+    return dual;
+}
+
+int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *info)
+{
+    double dual = 0.0;
+    double prim = 0.0;
+    double step = 0.0;
+    int status = PF_NMPC_STATUS_MAX_ITER;
+    int n_it;
+    int it;
+    int i;
+
+    info->iterations = 0;
+    info->sqp_iterations = 0;
+    if (!daqp_ready_ || !finite_all(x, PF_NMPC_NX) || !finite_all(ref, PF_NMPC_NREF)) {
+        fallback(u, info, PF_NMPC_STATUS_FAILED);
+        return 1;
+    }
+    memcpy(p_, x, PF_NMPC_NX * sizeof(double));
+    memcpy(p_ + PF_NMPC_NX, ref, PF_NMPC_NREF * sizeof(double));
+    /* real-time iteration: one SQP iteration per step, to convergence from a cold start */
+    n_it = have_w_ ? 1 : MAX_SQP;
+    initial_guess();
+    for (it = 1; it <= n_it; it++) {
+        int qp_its = 0;
+        int qp;
+        info->sqp_iterations = it;
+        arg_[0] = w_;
+        arg_[1] = p_;
+        res_[0] = f_;
+        res_[1] = grad_;
+        res_[2] = g_;
+        res_[3] = c_;
+        res_[4] = px_;
+        res_[5] = pc_;
+        res_[6] = qc_;
+        res_[7] = ac_;
+        res_[8] = lc_;
+        res_[9] = uc_;
+        res_[10] = tm_;
+        res_[11] = tv_;
+        pf_nmpc_linearize(arg_, res_, iw_, work_, 0);
+        if (!isfinite(f_[0]) || !finite_all(grad_, NW) || !finite_all(g_, NG)
+            || !finite_all(c_, NCON) || !finite_all(px_, NNZP) || !finite_all(pc_, NZC * NZC)
+            || !finite_all(qc_, NZC) || !finite_all(ac_, NCON * NZC) || !finite_all(lc_, NCON)
+            || !finite_all(uc_, NCON) || !finite_all(tm_, NG * NUN) || !finite_all(tv_, NG)) {
+            fallback(u, info, PF_NMPC_STATUS_FAILED);
+            return 0;
+        }
+        qp = solve_qp(&qp_its);
+        info->iterations += qp_its;
+        if (qp != PF_NMPC_STATUS_SOLVED) {
+            fallback(u, info, qp);
+            return 0;
+        }
+        dual = dual_residual();
+        step = 0.0;
+        for (i = 0; i < NW; i++) {
+            w_[i] += d_[i];
+            step = fmax(step, fabs(d_[i]));
+        }
+        arg_[0] = w_;
+        arg_[1] = p_;
+        res_[0] = g_;
+        pf_nmpc_defects(arg_, res_, iw_, work_, 0);
+        prim = 0.0;
+        for (i = 0; i < NG; i++) {
+            prim = fmax(prim, fabs(g_[i]));
+        }
+        if (!isfinite(prim) || !finite_all(g_, NG)) {
+            fallback(u, info, PF_NMPC_STATUS_FAILED);
+            return 0;
+        }
+        if (step <= STEP_TOL || (prim <= KKT_TOL && dual <= KKT_TOL)) {
+            status = PF_NMPC_STATUS_SOLVED;
+            break;
+        }
+    }
+    if (status != PF_NMPC_STATUS_SOLVED) {
+        status = PF_NMPC_STATUS_SOLVED_INACCURATE;
+    }
+    have_w_ = 1;
+    memcpy(plan_, w_ + IU, sizeof plan_);
+    plan_start_ = 0;
+    plan_len_ = NH;
+    u[0] = w_[IU];
+    u[1] = w_[IU + 1];
+    info->status = status;
+    info->fallback = PF_NMPC_FALLBACK_NONE;
+    info->cost = f_[0];
+    info->primal_residual = prim;
+    info->dual_residual = dual;
+    info->fallbacks = fallbacks_;
+    return 0;
+}
+""")
