@@ -28,6 +28,7 @@ from mpc_parafoil.errors import SolverError
 
 __all__ = [
     "ALLOWED_SYMBOLS",
+    "FINITE_ALL_C",
     "CodegenError",
     "GeneratedLibrary",
     "affine_map",
@@ -440,6 +441,21 @@ def external_symbols(lib: GeneratedLibrary) -> list[str]:
     need = {ln.split()[-1] for ln in proc.stdout.splitlines()
             if ln.strip() and not ln.endswith(":")}
     return sorted(need - have - {"_GLOBAL_OFFSET_TABLE_"})
+
+
+FINITE_ALL_C = """/* 1 when the n values of v are all finite, else 0 */
+static int finite_all(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+"""
+"""C of ``finite_all``, shared by the generated steps."""
 
 
 STATUS_CODES = ("solved", "solved_inaccurate", "max_iter", "time_limit", "infeasible", "failed")

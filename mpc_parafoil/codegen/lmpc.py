@@ -35,6 +35,7 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from mpc_parafoil.codegen.common import (
+    FINITE_ALL_C,
     CodegenError,
     GeneratedLibrary,
     c_api_block,
@@ -171,17 +172,7 @@ static int plan_start_ = 0;
 static int plan_len_ = 0;
 static int fallbacks_ = 0;
 
-static int finite_all(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
+${finite_all}
 static int status_code(OSQPInt s)
 {
     switch (s) {
@@ -332,8 +323,8 @@ def generate(mpc: LinearMPC, folder: Path, vehicle: str = "") -> GeneratedLibrar
     sz_iw = max(max(f.sz_iw() for f in maps), 1)
     sz_w = max(max(f.sz_w() for f in maps), 1)
     (folder / f"pf_{NAME}.h").write_text(_header(twin.qp, vehicle))
-    (folder / f"pf_{NAME}.c").write_text(_SOURCE.substitute(prefix=PREFIX, sz_iw=sz_iw,
-                                                            sz_w=sz_w))
+    (folder / f"pf_{NAME}.c").write_text(_SOURCE.substitute(
+        finite_all=FINITE_ALL_C, prefix=PREFIX, sz_iw=sz_iw, sz_w=sz_w))
     s = mpc.settings
     lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=s.horizon + 1, nu=1,
                            nz=twin.qp.nz, settings=settings_dict(s))

@@ -46,6 +46,7 @@ import scipy.sparse as sp
 
 from mpc_parafoil.codegen import nmpc_daqp_c as daqp_c
 from mpc_parafoil.codegen.common import (
+    FINITE_ALL_C,
     CodegenError,
     GeneratedLibrary,
     casadi_sources,
@@ -53,7 +54,7 @@ from mpc_parafoil.codegen.common import (
     write_project,
 )
 from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES, daqp_sources
-from mpc_parafoil.codegen.nmpc_c import SOURCE, c_array, header
+from mpc_parafoil.codegen.nmpc_c import ACCEPT_C, SOURCE, SUPPORT_C, c_array, header, state_c
 from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
 from mpc_parafoil.control.nmpc_qp import CONDENSED_OUTPUTS
 from mpc_parafoil.model import ParafoilModel
@@ -268,14 +269,13 @@ def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLib
     s = mpc.settings
     A = mpc._A_sp
     source = SOURCE.substitute(
+        finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C,
         prefix=PREFIX, ng=mpc._ng, nc=mpc._nc, nnzp=mpc._P_sp.nnz(), nnza=A.nnz(),
         step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
         cl=c_array("cl_", mpc._cl), cu=c_array("cu_", mpc._cu),
         a_colind=c_array("a_colind_", A.colind(), "int"),
         a_row=c_array("a_row_", A.row(), "int"),
-        sz_arg=max(max(f.sz_arg() for f in funcs), 1),
-        sz_res=max(max(f.sz_res() for f in funcs), 1),
-        sz_iw=max(max(f.sz_iw() for f in funcs), 1), sz_w=max(max(f.sz_w() for f in funcs), 1))
+        state=state_c(funcs))
     (folder / f"pf_{NAME}.h").write_text(header(mpc, vehicle, ref_layout(mpc)))
     (folder / f"pf_{NAME}.c").write_text(source)
     lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=mpc.np_ - NX, nu=NU,
@@ -315,13 +315,12 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
     nms = len(cqp.box)
     P = mpc._P_sp
     source = daqp_c.SOURCE.substitute(
+        finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C,
         ng=mpc._ng, nc=mpc._nc, nzc=nzc, ngen=len(cqp.gen), nms=nms, nnzp=P.nnz(),
         step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
         iter_limit=s.qp_max_iter, rows=c_array("rows_", cqp.rows, "int"),
         p_colind=c_array("p_colind_", P.colind(), "int"), p_row=c_array("p_row_", P.row(), "int"),
-        sz_arg=max(max(f.sz_arg() for f in funcs), 1),
-        sz_res=max(max(f.sz_res() for f in funcs), 1),
-        sz_iw=max(max(f.sz_iw() for f in funcs), 1), sz_w=max(max(f.sz_w() for f in funcs), 1))
+        state=state_c(funcs))
     (folder / f"pf_{NAME}.h").write_text(header(mpc, vehicle, ref_layout(mpc)))
     (folder / f"pf_{NAME}.c").write_text(source)
     (folder / f"pf_{NAME}_daqp_alloc.h").write_text(daqp_c.ALLOC_HEADER)

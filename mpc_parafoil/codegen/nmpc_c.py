@@ -15,9 +15,124 @@ import numpy as np
 from mpc_parafoil.codegen.common import c_api_block
 from mpc_parafoil.control.nmpc import NU, NX, NonlinearMPC
 
-__all__ = ["SOURCE", "c_array", "header"]
+__all__ = ["ACCEPT_C", "SOURCE", "SUPPORT_C", "c_array", "header", "state_c"]
 
 NAME = "nmpc"
+
+def state_c(funcs: list[Any]) -> str:
+    """C of the step's state shared by the OSQP and the DAQP step: the plan, the fallback
+    counters and CasADi's work arrays sized for ``funcs`` (the generated Functions)."""
+    def most(attr: str) -> int:
+        return max(max(getattr(f, attr)() for f in funcs), 1)
+
+    return (f"static double plan_[NH * PF_NMPC_NU];\n"
+            f"static const casadi_real *arg_[{most('sz_arg')}];\n"
+            f"static casadi_real *res_[{most('sz_res')}];\n"
+            f"static casadi_int iw_[{most('sz_iw')}];\n"
+            f"static casadi_real work_[{most('sz_w')}];\n"
+            "static int have_w_ = 0;\nstatic int plan_start_ = 0;\nstatic int plan_len_ = 0;\n"
+            "static int fallbacks_ = 0;\n")
+
+
+SUPPORT_C = """static void fallback(double *u, pf_nmpc_info *info, int status)
+{
+    fallbacks_++;
+    have_w_ = 0;
+    if (plan_len_ > 1) {
+        plan_start_++;
+        plan_len_--;
+        u[0] = plan_[PF_NMPC_NU * plan_start_];
+        u[1] = plan_[PF_NMPC_NU * plan_start_ + 1];
+        info->fallback = PF_NMPC_FALLBACK_SHIFTED_PLAN;
+    } else {
+        plan_len_ = 0;
+        u[0] = PF_NMPC_DESIGN_BRAKE;
+        u[1] = 0.0;
+        info->fallback = PF_NMPC_FALLBACK_SAFE_COMMAND;
+    }
+    info->status = status;
+    info->cost = NAN;
+    info->primal_residual = NAN;
+    info->dual_residual = NAN;
+    info->fallbacks = fallbacks_;
+}
+
+/* the initial guess: the rollout of the (clipped) last input, or the shifted solution */
+static void initial_guess(void)
+{
+    static double shifted[NW];
+    arg_[0] = p_;
+    res_[0] = w_;
+    if (!have_w_) {
+        pf_nmpc_cold(arg_, res_, iw_, work_, 0);
+        return;
+    }
+    arg_[0] = w_;
+    arg_[1] = p_;
+    res_[0] = shifted;
+    pf_nmpc_shift(arg_, res_, iw_, work_, 0);
+    memcpy(w_, shifted, sizeof shifted);
+}
+
+
+/* start a step: the info counters, the input check (fallback when non-finite), the parameters
+   [x, ref] and the initial guess; *n_it is the number of SQP iterations of the step (real-time
+   iteration: one, to convergence from a cold start). Returns 0 when the input was rejected. */
+static int begin_step(const double *x, const double *ref, double *u, pf_nmpc_info *info,
+                      int *n_it)
+{
+    info->iterations = 0;
+    info->sqp_iterations = 0;
+    if (!finite_all(x, PF_NMPC_NX) || !finite_all(ref, PF_NMPC_NREF)) {
+        fallback(u, info, PF_NMPC_STATUS_FAILED);
+        return 0;
+    }
+    memcpy(p_, x, PF_NMPC_NX * sizeof(double));
+    memcpy(p_ + PF_NMPC_NX, ref, PF_NMPC_NREF * sizeof(double));
+    *n_it = have_w_ ? 1 : MAX_SQP;
+    initial_guess();
+    return 1;
+}
+"""
+"""C of the fallback and the initial guess, shared by the OSQP and the DAQP step."""
+
+ACCEPT_C = """        arg_[0] = w_;
+        arg_[1] = p_;
+        res_[0] = g_;
+        pf_nmpc_defects(arg_, res_, iw_, work_, 0);
+        prim = 0.0;
+        for (i = 0; i < NG; i++) {
+            prim = fmax(prim, fabs(g_[i]));
+        }
+        if (!isfinite(prim) || !finite_all(g_, NG)) {
+            fallback(u, info, PF_NMPC_STATUS_FAILED);
+            return 0;
+        }
+        if (step <= STEP_TOL || (prim <= KKT_TOL && dual <= KKT_TOL)) {
+            status = PF_NMPC_STATUS_SOLVED;
+            break;
+        }
+    }
+    if (status != PF_NMPC_STATUS_SOLVED) {
+        status = PF_NMPC_STATUS_SOLVED_INACCURATE;
+    }
+    have_w_ = 1;
+    memcpy(plan_, w_ + IU, sizeof plan_);
+    plan_start_ = 0;
+    plan_len_ = NH;
+    u[0] = w_[IU];
+    u[1] = w_[IU + 1];
+    info->status = status;
+    info->fallback = PF_NMPC_FALLBACK_NONE;
+    info->cost = f_[0];
+    info->primal_residual = prim;
+    info->dual_residual = dual;
+    info->fallbacks = fallbacks_;
+    return 0;
+}
+"""
+"""C of the end of an SQP iteration and of the step (defects, convergence, acceptance), shared
+by the OSQP and the DAQP step."""
 
 
 def c_array(name: str, values: Any, ctype: str = "double") -> str:
@@ -171,27 +286,8 @@ static double px_[NNZP];
 static double ax_[NNZA];
 static OSQPFloat l_[NA];
 static OSQPFloat u_[NA];
-static double plan_[NH * PF_NMPC_NU];
-static const casadi_real *arg_[${sz_arg}];
-static casadi_real *res_[${sz_res}];
-static casadi_int iw_[${sz_iw}];
-static casadi_real work_[${sz_w}];
-static int have_w_ = 0;
-static int plan_start_ = 0;
-static int plan_len_ = 0;
-static int fallbacks_ = 0;
-
-static int finite_all(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
+${state}
+${finite_all}
 int pf_nmpc_init(void)
 {
     pf_nmpc_reset();
@@ -214,47 +310,7 @@ const double *pf_nmpc_solution(void)
     return w_;
 }
 
-static void fallback(double *u, pf_nmpc_info *info, int status)
-{
-    fallbacks_++;
-    have_w_ = 0;
-    if (plan_len_ > 1) {
-        plan_start_++;
-        plan_len_--;
-        u[0] = plan_[PF_NMPC_NU * plan_start_];
-        u[1] = plan_[PF_NMPC_NU * plan_start_ + 1];
-        info->fallback = PF_NMPC_FALLBACK_SHIFTED_PLAN;
-    } else {
-        plan_len_ = 0;
-        u[0] = PF_NMPC_DESIGN_BRAKE;
-        u[1] = 0.0;
-        info->fallback = PF_NMPC_FALLBACK_SAFE_COMMAND;
-    }
-    info->status = status;
-    info->cost = NAN;
-    info->primal_residual = NAN;
-    info->dual_residual = NAN;
-    info->fallbacks = fallbacks_;
-}
-
-/* the initial guess: the rollout of the (clipped) last input, or the shifted solution */
-static void initial_guess(void)
-{
-    static double shifted[NW];
-    arg_[0] = p_;
-    res_[0] = w_;
-    if (!have_w_) {
-        pf_nmpc_cold(arg_, res_, iw_, work_, 0);
-        return;
-    }
-    arg_[0] = w_;
-    arg_[1] = p_;
-    res_[0] = shifted;
-    pf_nmpc_shift(arg_, res_, iw_, work_, 0);
-    memcpy(w_, shifted, sizeof shifted);
-}
-
-int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *info)
+${support}int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *info)
 {
     OSQPSolver *solver = &${prefix}solver;
     const OSQPFloat *d;
@@ -268,17 +324,9 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
     int i;
     int j;
 
-    info->iterations = 0;
-    info->sqp_iterations = 0;
-    if (!finite_all(x, PF_NMPC_NX) || !finite_all(ref, PF_NMPC_NREF)) {
-        fallback(u, info, PF_NMPC_STATUS_FAILED);
+    if (!begin_step(x, ref, u, info, &n_it)) {
         return 1;
     }
-    memcpy(p_, x, PF_NMPC_NX * sizeof(double));
-    memcpy(p_ + PF_NMPC_NX, ref, PF_NMPC_NREF * sizeof(double));
-    /* real-time iteration: one SQP iteration per step, to convergence from a cold start */
-    n_it = have_w_ ? 1 : MAX_SQP;
-    initial_guess();
     for (it = 1; it <= n_it; it++) {
         info->sqp_iterations = it;
         arg_[0] = w_;
@@ -337,38 +385,4 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
             w_[i] += d[i];
             step = fmax(step, fabs(d[i]));
         }
-        arg_[0] = w_;
-        arg_[1] = p_;
-        res_[0] = g_;
-        pf_nmpc_defects(arg_, res_, iw_, work_, 0);
-        prim = 0.0;
-        for (i = 0; i < NG; i++) {
-            prim = fmax(prim, fabs(g_[i]));
-        }
-        if (!isfinite(prim) || !finite_all(g_, NG)) {
-            fallback(u, info, PF_NMPC_STATUS_FAILED);
-            return 0;
-        }
-        if (step <= STEP_TOL || (prim <= KKT_TOL && dual <= KKT_TOL)) {
-            status = PF_NMPC_STATUS_SOLVED;
-            break;
-        }
-    }
-    if (status != PF_NMPC_STATUS_SOLVED) {
-        status = PF_NMPC_STATUS_SOLVED_INACCURATE;
-    }
-    have_w_ = 1;
-    memcpy(plan_, w_ + IU, sizeof plan_);
-    plan_start_ = 0;
-    plan_len_ = NH;
-    u[0] = w_[IU];
-    u[1] = w_[IU + 1];
-    info->status = status;
-    info->fallback = PF_NMPC_FALLBACK_NONE;
-    info->cost = f_[0];
-    info->primal_residual = prim;
-    info->dual_residual = dual;
-    info->fallbacks = fallbacks_;
-    return 0;
-}
-""")
+${accept}""")

@@ -172,30 +172,11 @@ static double lam_[NCON];
 static double d_[NW];
 static double pd_[NW];
 static double yc_[NCON];
-static double plan_[NH * PF_NMPC_NU];
-static const casadi_real *arg_[${sz_arg}];
-static casadi_real *res_[${sz_res}];
-static casadi_int iw_[${sz_iw}];
-static casadi_real work_[${sz_w}];
 static DAQPWorkspace daqp_;
 static DAQPProblem qp_;
 static int daqp_ready_ = 0;
-static int have_w_ = 0;
-static int plan_start_ = 0;
-static int plan_len_ = 0;
-static int fallbacks_ = 0;
-
-static int finite_all(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
+${state}
+${finite_all}
 /* DAQP's workspace, set up once on placeholder data (H = I, zero rows, no bounds) as
    mpc_parafoil.control.nmpc_qp.CondensedQP does; every step updates it in place */
 static int setup_qp(void)
@@ -263,46 +244,7 @@ const double *pf_nmpc_solution(void)
     return w_;
 }
 
-static void fallback(double *u, pf_nmpc_info *info, int status)
-{
-    fallbacks_++;
-    have_w_ = 0;
-    if (plan_len_ > 1) {
-        plan_start_++;
-        plan_len_--;
-        u[0] = plan_[PF_NMPC_NU * plan_start_];
-        u[1] = plan_[PF_NMPC_NU * plan_start_ + 1];
-        info->fallback = PF_NMPC_FALLBACK_SHIFTED_PLAN;
-    } else {
-        plan_len_ = 0;
-        u[0] = PF_NMPC_DESIGN_BRAKE;
-        u[1] = 0.0;
-        info->fallback = PF_NMPC_FALLBACK_SAFE_COMMAND;
-    }
-    info->status = status;
-    info->cost = NAN;
-    info->primal_residual = NAN;
-    info->dual_residual = NAN;
-    info->fallbacks = fallbacks_;
-}
-
-/* the initial guess: the rollout of the (clipped) last input, or the shifted solution */
-static void initial_guess(void)
-{
-    static double shifted[NW];
-    arg_[0] = p_;
-    res_[0] = w_;
-    if (!have_w_) {
-        pf_nmpc_cold(arg_, res_, iw_, work_, 0);
-        return;
-    }
-    arg_[0] = w_;
-    arg_[1] = p_;
-    res_[0] = shifted;
-    pf_nmpc_shift(arg_, res_, iw_, work_, 0);
-    memcpy(w_, shifted, sizeof shifted);
-}
-
+${support}
 static int qp_status(int exitflag)
 {
     switch (exitflag) {
@@ -407,17 +349,15 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
     int it;
     int i;
 
-    info->iterations = 0;
-    info->sqp_iterations = 0;
-    if (!daqp_ready_ || !finite_all(x, PF_NMPC_NX) || !finite_all(ref, PF_NMPC_NREF)) {
+    if (!daqp_ready_) {
+        info->iterations = 0;
+        info->sqp_iterations = 0;
         fallback(u, info, PF_NMPC_STATUS_FAILED);
         return 1;
     }
-    memcpy(p_, x, PF_NMPC_NX * sizeof(double));
-    memcpy(p_ + PF_NMPC_NX, ref, PF_NMPC_NREF * sizeof(double));
-    /* real-time iteration: one SQP iteration per step, to convergence from a cold start */
-    n_it = have_w_ ? 1 : MAX_SQP;
-    initial_guess();
+    if (!begin_step(x, ref, u, info, &n_it)) {
+        return 1;
+    }
     for (it = 1; it <= n_it; it++) {
         int qp_its = 0;
         int qp;
@@ -456,38 +396,4 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
             w_[i] += d_[i];
             step = fmax(step, fabs(d_[i]));
         }
-        arg_[0] = w_;
-        arg_[1] = p_;
-        res_[0] = g_;
-        pf_nmpc_defects(arg_, res_, iw_, work_, 0);
-        prim = 0.0;
-        for (i = 0; i < NG; i++) {
-            prim = fmax(prim, fabs(g_[i]));
-        }
-        if (!isfinite(prim) || !finite_all(g_, NG)) {
-            fallback(u, info, PF_NMPC_STATUS_FAILED);
-            return 0;
-        }
-        if (step <= STEP_TOL || (prim <= KKT_TOL && dual <= KKT_TOL)) {
-            status = PF_NMPC_STATUS_SOLVED;
-            break;
-        }
-    }
-    if (status != PF_NMPC_STATUS_SOLVED) {
-        status = PF_NMPC_STATUS_SOLVED_INACCURATE;
-    }
-    have_w_ = 1;
-    memcpy(plan_, w_ + IU, sizeof plan_);
-    plan_start_ = 0;
-    plan_len_ = NH;
-    u[0] = w_[IU];
-    u[1] = w_[IU + 1];
-    info->status = status;
-    info->fallback = PF_NMPC_FALLBACK_NONE;
-    info->cost = f_[0];
-    info->primal_residual = prim;
-    info->dual_residual = dual;
-    info->fallbacks = fallbacks_;
-    return 0;
-}
-""")
+${accept}""")
