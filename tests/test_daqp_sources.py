@@ -135,5 +135,6 @@ def test_offline_error_says_how_to_work_offline(cache: Path,
                                                 monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("PIP_INDEX_URL", "http://127.0.0.1:9/simple")
     monkeypatch.setattr(ds, "TIMEOUT_S", 2.0)
+    monkeypatch.setattr(ds, "ATTEMPTS", 2)
     with pytest.raises(CodegenError, match=r"offline, set \$MPC_PARAFOIL_DAQP_SRC"):
         ds.daqp_sources(VERSION)

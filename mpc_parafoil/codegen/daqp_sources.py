@@ -24,6 +24,7 @@ import os
 import re
 import shutil
 import tarfile
+import time
 import urllib.parse
 import urllib.request
 from pathlib import Path
@@ -38,6 +39,7 @@ DAQP_C_FILES = ("api.c", "auxiliary.c", "avi.c", "bnb.c", "daqp.c", "daqp_prox.c
 """DAQP's translation units (``src/``): all of them, since ``api.c`` links every algorithm."""
 DEFAULT_INDEX = "https://pypi.org/simple"
 TIMEOUT_S = 60.0
+ATTEMPTS = 3
 
 
 def daqp_version() -> str:
@@ -109,13 +111,22 @@ class _Links(html.parser.HTMLParser):
 
 
 def _fetch(url: str) -> bytes:
-    try:
-        with urllib.request.urlopen(url, timeout=TIMEOUT_S) as resp:
-            return bytes(resp.read())
-    except (OSError, ValueError) as exc:
-        raise CodegenError(
-            f"DAQP sources: expected to download {url}, got {exc}; offline, set ${ENV_VAR} to "
-            f"a folder with DAQP's csrc or to its daqp-<version>.tar.gz") from exc
+    """The body of ``url``, with up to :data:`ATTEMPTS` tries (1 s, then 2 s apart)."""
+    err: Exception | None = None
+    for attempt in range(ATTEMPTS):
+        if attempt:
+            time.sleep(float(attempt))
+        try:
+            with urllib.request.urlopen(url, timeout=TIMEOUT_S) as resp:
+                return bytes(resp.read())
+        except ValueError as exc:  # a malformed URL: trying again does not help
+            err = exc
+            break
+        except OSError as exc:
+            err = exc
+    raise CodegenError(
+        f"DAQP sources: expected to download {url}, got {err}; offline, set ${ENV_VAR} to "
+        f"a folder with DAQP's csrc or to its daqp-<version>.tar.gz") from err
 
 
 def _download(version: str, index: str) -> bytes:
