@@ -89,7 +89,7 @@ def test_env_errors_name_the_variable_or_the_archive(cache: Path, tmp_path: Path
              "not an archive": "expected a gzip tar archive"}[what]
     with pytest.raises(CodegenError, match=match):
         ds.daqp_sources(VERSION)
-    assert not list(cache.glob("*.partial"))
+    assert not list(cache.glob("*.partial*"))
 
 
 def _index(monkeypatch: pytest.MonkeyPatch, data: bytes, digest: str | None,

@@ -24,6 +24,7 @@ import os
 import re
 import shutil
 import tarfile
+import tempfile
 import time
 import urllib.parse
 import urllib.request
@@ -65,9 +66,9 @@ def _complete(csrc: Path) -> bool:
 def _unpack(data: bytes, version: str, dest: Path) -> Path:
     """Unpack ``csrc/`` and ``LICENSE`` of a ``daqp-<version>.tar.gz`` into ``dest``."""
     top = f"daqp-{version}/"
-    tmp = dest.with_name(dest.name + ".partial")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    # a folder of this process's own, renamed into place when complete (concurrent generators)
+    tmp = Path(tempfile.mkdtemp(dir=dest.parent, prefix=dest.name + ".partial."))
     try:
         with tarfile.open(fileobj=io.BytesIO(data), mode="r:gz") as tar:
             for member in tar.getmembers():
@@ -93,8 +94,16 @@ def _unpack(data: bytes, version: str, dest: Path) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
         raise CodegenError(f"daqp-{version}.tar.gz: expected csrc/src/{{{','.join(DAQP_C_FILES)}}}"
                            " and csrc/include/daqp.h, got an archive without them")
+    if _complete(dest):  # another process unpacked the same archive meanwhile
+        shutil.rmtree(tmp, ignore_errors=True)
+        return dest
     shutil.rmtree(dest, ignore_errors=True)
-    tmp.rename(dest)
+    try:
+        tmp.rename(dest)
+    except OSError:  # lost the race to a complete copy
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not _complete(dest):
+            raise
     return dest
 
 
