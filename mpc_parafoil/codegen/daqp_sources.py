@@ -135,7 +135,8 @@ def _fetch(url: str) -> bytes:
             err = exc
     raise CodegenError(
         f"DAQP sources: expected to download {url}, got {err}; offline, set ${ENV_VAR} to "
-        f"a folder with DAQP's csrc or to its daqp-<version>.tar.gz") from err
+        f"a folder with DAQP's csrc or to its daqp-<version>.tar.gz, or generate the OSQP "
+        f"library (qp_solver = \"osqp\" in --settings)") from err
 
 
 def _download(version: str, index: str) -> bytes:
