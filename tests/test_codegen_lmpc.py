@@ -136,10 +136,17 @@ def test_ctypes_controller_has_the_python_interface(
         assert rc.iterations == rp.iterations
         assert_allclose(rc.plan, rp.plan, atol=C_TO_TWIN_TOL, err_msg="plan")
         assert_allclose(rc.predicted, rp.predicted, atol=C_TO_TWIN_TOL, err_msg="states")
-    with pytest.raises(SolverError, match="psi_ref: expected 10 finite"):
+    with pytest.raises(SolverError, match="psi_ref: expected 10 headings"):
         c.solve(rows[0, :4], np.zeros(3), 0.0)
-    with pytest.raises(SolverError, match="x0: expected 4 finite"):
-        c.solve([np.nan, 0, 0, 0], rows[0, 4:4 + N], 0.0)
+    with pytest.raises(SolverError, match="x0: expected 4 values"):
+        c.solve([0, 0, 0], rows[0, 4:4 + N], 0.0)
+    # a NaN state falls back as in Python: status failed, the previous plan shifted
+    rc = c.solve([np.nan, 0, 0, 0], rows[0, 4:4 + N], 0.0)
+    rp = twin.solve([np.nan, 0, 0, 0], rows[0, 4:4 + N], 0.0)
+    assert rc.status is rp.status is SolveStatus.FAILED
+    assert rc.fallback is rp.fallback is Fallback.SHIFTED_PLAN
+    assert_allclose(rc.u, rp.u, atol=C_TO_TWIN_TOL, err_msg="fallback command")
+    assert c.fallbacks == 1
 
 
 def test_c_library_falls_back_on_non_finite_input(

@@ -195,11 +195,14 @@ class CondensedLinearMPC:
             ``delta_a`` applied over the last step.
         """
         s, qp = self.settings, self.qp
-        self.mpc.qp_vectors(x0, psi_ref, u_prev)  # the controller's own argument checks
         v = np.concatenate([np.asarray(x0, dtype=float).ravel(),
-                            np.asarray(psi_ref, dtype=float).ravel(), [float(u_prev)]])
-        q, l, u = qp.qp_vectors(v)
+                            np.asarray(psi_ref, dtype=float).ravel(),
+                            np.asarray(u_prev, dtype=float).ravel()])
         t0 = time.perf_counter()
+        if v.size == qp.nv and not np.all(np.isfinite(v)):  # as the C: fall back, count it
+            return self._fallback(SolveStatus.FAILED, t0, 0, {"reason": "non-finite input"})
+        self.mpc.qp_vectors(x0, psi_ref, u_prev)  # the controller's own argument checks
+        q, l, u = qp.qp_vectors(v)
         self._solver.update(q=q, l=l, u=u)
         if self._z is not None:
             self._solver.warm_start(x=qp.shift @ self._z)
@@ -218,13 +221,20 @@ class CondensedLinearMPC:
                 primal_residual=float(res.info.prim_res), dual_residual=float(res.info.dual_res),
                 plan=plan[:, None], predicted=z[:-s.horizon].reshape(s.horizon, NX),
             )
+        return self._fallback(status, t0, int(res.info.iter), {"osqp_status": res.info.status},
+                              elapsed)
+
+    def _fallback(self, status: SolveStatus, t0: float, iterations: int, info: dict[str, Any],
+                  elapsed: float | None = None) -> StepResult:
+        """The C library's fallback: forget the warm start, shift the plan (then the safe
+        command), count it."""
         self.fallbacks += 1
         self._z = None
         self._plan, u_arr, kind = shift_plan(self._plan, 0.0)
         u_fb = float(u_arr)
-        return StepResult(u=np.array([u_fb]), status=status, fallback=kind, solve_time=elapsed,
-                          iterations=int(res.info.iter), plan=np.array([[u_fb]]),
-                          info={"osqp_status": res.info.status})
+        return StepResult(u=np.array([u_fb]), status=status, fallback=kind,
+                          solve_time=time.perf_counter() - t0 if elapsed is None else elapsed,
+                          iterations=iterations, plan=np.array([[u_fb]]), info=info)
 
     def reset(self) -> None:
         """Forget the warm start (primal and dual iterates set to zero) and the stored plan."""

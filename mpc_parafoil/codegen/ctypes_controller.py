@@ -153,20 +153,25 @@ class CLinearMPC:
         u_prev : float
             ``delta_a`` applied over the last step.
 
+        Returns
+        -------
+        StepResult
+            As :meth:`LinearMPC.solve`: a non-finite value gives the library's fallback
+            (status ``failed``, the shifted plan, then the safe command), not an exception.
+
         Raises
         ------
         SolverError
-            If an argument has the wrong size or is not finite.
+            If an argument has the wrong size.
         """
         N = self.settings.horizon
         x = np.asarray(x0, dtype=float).ravel()
         ref = np.asarray(psi_ref, dtype=float).ravel()
-        if x.size != 4 or not np.all(np.isfinite(x)):
-            raise SolverError(f"x0: expected 4 finite values [phi, psi, p, r], got {x}")
-        if ref.size != N or not np.all(np.isfinite(ref)):
-            raise SolverError(f"psi_ref: expected {N} finite headings in rad, got {ref.size}")
-        if not np.isfinite(u_prev):
-            raise SolverError(f"u_prev: expected a finite delta_a, got {u_prev}")
+        if x.size != 4:
+            raise SolverError(f"x0: expected 4 values [phi, psi, p, r], got {x.size}")
+        if ref.size != N:
+            raise SolverError(f"psi_ref: expected {N} headings in rad, got {ref.size}")
+        u_prev = float(np.asarray(u_prev, dtype=float).reshape(-1)[0])
         c = self._c
         c.x[:] = x
         c.ref[:N] = ref
