@@ -878,11 +878,16 @@ def simulate_batch(
         rectangular; truncate with the altitude column).
     """
     X0 = np.atleast_2d(np.asarray(x0, dtype=float))
-    B = X0.shape[0]
-    Uc = np.broadcast_to(np.atleast_2d(np.asarray(controls, dtype=float)), (B, model.nu))
-    Wc = np.broadcast_to(np.atleast_2d(np.asarray(wind, dtype=float)), (B, 3))
-    if X0.shape[1] != model.nx:
+    if X0.ndim != 2 or X0.shape[1] != model.nx:
         raise SimulationError(f"x0: expected shape (B, {model.nx}), got {X0.shape}")
+    B = X0.shape[0]
+    per_flight = []
+    for name, arr, k in (("controls", controls, model.nu), ("wind", wind, 3)):
+        a = np.atleast_2d(np.asarray(arr, dtype=float))
+        if a.ndim != 2 or a.shape[1] != k or a.shape[0] not in (1, B):
+            raise SimulationError(f"{name}: expected shape ({k},) or ({B}, {k}), got {a.shape}")
+        per_flight.append(np.broadcast_to(a, (B, k)))
+    Uc, Wc = per_flight
     for name, arr in (("x0", X0), ("controls", Uc), ("wind", Wc)):
         if not np.all(np.isfinite(arr)):
             raise SimulationError(f"{name}: expected finite values")

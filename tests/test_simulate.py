@@ -131,6 +131,21 @@ def test_schedule_validation(times, values, match: str) -> None:
         ControlSchedule(np.array(times), np.array(values, dtype=float))
 
 
+@pytest.mark.parametrize(("args", "match"), [
+    ({"x0": np.zeros(11)}, r"x0: expected shape \(B, 12\), got \(1, 11\)"),
+    ({"controls": (0.1, 0.0, 0.0)}, r"controls: expected shape \(2,\) or \(2, 2\), got \(1, 3\)"),
+    ({"controls": np.zeros((3, 2))}, r"controls: expected shape \(2,\) or \(2, 2\), got \(3, 2\)"),
+    ({"wind": (1.0, 0.0)}, r"wind: expected shape \(3,\) or \(2, 3\), got \(1, 2\)"),
+    ({"wind": (np.nan, 0.0, 0.0)}, r"wind: expected finite values"),
+    ({"t_final": 0.0}, r"t_final / dt: expected 1 to"),
+], ids=["x0-size", "controls-size", "controls-batch", "wind-size", "wind-nan", "no-steps"])
+def test_batch_validation(rigid6: ParafoilModel, args: dict, match: str) -> None:
+    x0 = np.tile(release_state(100.0), (2, 1))
+    kwargs = {"x0": x0, "controls": (0.1, 0.0), "wind": (0.0, 0.0, 0.0), "t_final": 1.0, **args}
+    with pytest.raises(SimulationError, match=match):
+        simulate_batch(rigid6, **kwargs)
+
+
 def test_simulator_is_reusable(rigid6: ParafoilModel) -> None:
     sim = Simulator(rigid6, dt=0.02)
     a = sim.run(release_state(200.0), (0.0, 0.1), t_final=5.0)
