@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -57,6 +58,8 @@ def _vec3(owner: str, name: str, value: Any, unit: str) -> tuple[float, ...]:
 def _dropouts(owner: str, value: Any) -> tuple[tuple[float, float], ...]:
     """Sorted, non-overlapping windows ``(t_start, t_end)``, ``t_start < t_end``; touching is ok."""
     try:
+        if isinstance(value, (Mapping, str, bytes)):  # iterable, but not a sequence of pairs
+            raise TypeError(type(value).__name__)
         pairs = tuple((float(a), float(b)) for a, b in value)
     except (TypeError, ValueError, OverflowError):
         raise _fail(owner, "dropouts", "a sequence of (t_start, t_end) pairs in s", value) from None

@@ -287,7 +287,8 @@ NAV = Spec(NavConfig, SensorError, {
 _DROPOUTS_BAD = st.one_of(
     st.text(min_size=1, max_size=4), st.integers(), st.just([(1.0,)]), st.just([(2.0, 1.0)]),
     st.just([(0.0, math.nan)]), st.just([(0.0, HUGE)]), st.just([(0.0, 2.0), (1.0, 3.0)]),
-    st.just([(5.0, 6.0), (1.0, 2.0)]), st.just([("a", "b")]),
+    st.just([(5.0, 6.0), (1.0, 2.0)]), st.just([("a", "b")]), st.just({}), st.just(""),
+    st.just({(0.0, 1.0): 1}),
 )
 _DROPOUTS_OK = st.lists(_floats(0.0, 100.0), max_size=6, unique=True).map(
     lambda v: tuple((a, b) for a, b in zip(sorted(v)[::2], sorted(v)[1::2], strict=False)))
@@ -295,7 +296,7 @@ _DROPOUTS_OK = st.lists(_floats(0.0, 100.0), max_size=6, unique=True).map(
 GPS = Spec(GPSConfig, SensorError, {
     "sigma_position": sensor_vec3(), "sigma_velocity": sensor_vec3(), "rate_hz": pos(100.0),
     "latency": nonneg(5.0),
-    "dropouts": Field(_DROPOUTS_OK, _DROPOUTS_BAD, stored_as_given=False),  # {} or "": none
+    "dropouts": Field(_DROPOUTS_OK, _DROPOUTS_BAD, stored_as_given=False),  # {}, "": refused
 })
 AHRS = Spec(AHRSConfig, SensorError, {
     "sigma_attitude": sensor_vec3(), "sigma_rates": sensor_vec3(), "rate_hz": pos(1000.0),
@@ -437,8 +438,6 @@ def test_each_field_refuses_a_string_nan_none_and_a_table(spec: Spec, name: str)
         if (value == HUGE and row.wrong_type is _NOT_AN_INT) or (
                 name == "vehicle" and isinstance(value, str)):
             continue  # a valid integer / a vehicle name (not loaded by the constructor)
-        if name == "dropouts" and value == {}:
-            continue  # an empty collection: no dropouts
         if name == "min_turn_radius" and value == math.inf:
             continue  # no turn data
         with pytest.raises(spec.error) as info:
