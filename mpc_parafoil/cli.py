@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -381,6 +382,24 @@ def _fail(message: str) -> int:
     return EXIT_ERROR
 
 
+_NEGATIVE_LIST = re.compile(r"-\d[\d.eE+-]*(,[-+\d.eE]+)+")
+
+
+def _join_negative_lists(args: list[str]) -> list[str]:
+    """``--opt -125,217,200`` as ``--opt=-125,217,200``: argparse takes a value that starts
+    with ``-`` and is not a plain number for an option, so comma lists such as a release
+    position with a negative first coordinate are joined to their option first."""
+    out: list[str] = []
+    for arg in args:
+        prev = out[-1] if out else ""
+        if (_NEGATIVE_LIST.fullmatch(arg) and prev.startswith("--") and "=" not in prev
+                and prev != "--"):
+            out[-1] = f"{prev}={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``mpc-parafoil`` with ``argv`` (default ``sys.argv[1:]``).
 
@@ -399,7 +418,7 @@ def main(argv: list[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     try:
-        args = parser.parse_args(args_list)
+        args = parser.parse_args(_join_negative_lists(args_list))
     except _UsageError as exc:
         return _fail(str(exc))
     except SystemExit as exc:  # --help and --version

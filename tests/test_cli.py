@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpc_parafoil.cli import EXIT_ERROR, EXIT_OK, main
+from mpc_parafoil.cli import EXIT_ERROR, EXIT_OK, _join_negative_lists, main
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.linearize import linearize
@@ -562,6 +562,24 @@ def test_plan_ground_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert doc["legs"][-1]["length_m"] == pytest.approx(80.0)
     assert "window_crossing" not in doc
     assert f"wrote 3 files to {out}" in text
+
+
+def test_negative_first_coordinate_needs_no_equals_sign(tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """``--release -125,217,200`` is read as ``--release=-125,217,200``; the result is the same."""
+    common = ["--heading", "300", "--target", "ground:0,0,0", "--wind-speed", "3",
+              "--wind-from", "300", "--json"]
+    assert main(["plan", "--release", "-125,217,200", *common, "--out", str(tmp_path / "a")]) \
+        == EXIT_OK
+    spaced = json.loads(capsys.readouterr().out)
+    assert main(["plan", "--release=-125,217,200", *common, "--out", str(tmp_path / "b")]) \
+        == EXIT_OK
+    joined = json.loads(capsys.readouterr().out)
+    for key in ("release", "waypoints", "legs", "segments", "totals"):
+        assert spaced[key] == joined[key], key
+    assert _join_negative_lists(["--release", "-1,2,3", "--wind", "-1", "0", "0"]) == \
+        ["--release=-1,2,3", "--wind", "-1", "0", "0"]
+    assert _join_negative_lists(["--", "-1,2"]) == ["--", "-1,2"]
 
 
 # ------------------------------------------------------------------------------ vehicles
