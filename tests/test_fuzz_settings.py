@@ -176,7 +176,7 @@ class Spec:
 
 
 LMPC = Spec(LinearMPCSettings, SolverError, {
-    "dt": pos(10.0), "horizon": integer(1, 10**9), "q_heading": pos(), "q_roll": nonneg(),
+    "dt": pos(10.0), "horizon": integer(1, 1000), "q_heading": pos(), "q_roll": nonneg(),
     "r_input": nonneg(), "r_rate": nonneg(), "terminal_weight": nonneg(),
     "da_max": unit(open_lo=True), "rate_max": pos(), "design_brake": unit(),
     "eps_abs": pos(1.0), "eps_rel": nonneg(1.0), "max_iter": integer(1, 10**6),
@@ -209,7 +209,7 @@ POLE = Spec(PolePlacementSettings, SolverError, {
 })
 
 NMPC = Spec(NMPCSettings, SolverError, {
-    "dt": pos(2.0), "horizon": integer(1, 10**9),
+    "dt": pos(2.0), "horizon": integer(1, 200),
     "substeps": Field(st.one_of(st.just(0), st.integers(10, 100)), _NOT_AN_INT,
                       st.one_of(st.integers(-100, -1), st.integers(1, 9))),
     "q_along": nonneg(), "q_cross": nonneg(), "q_alt": nonneg(), "q_heading": nonneg(),

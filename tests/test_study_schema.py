@@ -146,7 +146,8 @@ BAD = [
      r"keys \['wind_speed'\]: expected each key in only one of"),
     ("\"lmpc.horizon_s\"", "\"nmpcx.horizon\"", r"key 'nmpcx.horizon': expected a prefix in "
      r"\['lmpc', 'planner', 'pp'\]"),
-    ("n = 2", "n = 0", r"\[study\] seed / n: expected seed >= 0 and n >= 1"),
+    ("n = 2", "n = 0", r"\[study\] seed / n: expected seed >= 0 and n in \[1, 1000000\]"),
+    ("n = 2", "n = 1000001", r"\[study\] seed / n: expected seed >= 0 and n in \[1, 1000000\]"),
     ("wind_speed = [0.0, 3.66]", "wind_speed = \"fast\"",
      r"\[grid\] wind_speed: expected a non-empty array of values, got 'fast'"),
     ("wind_speed = [0.0, 3.66]", "wind_speed = [0.0, true]",

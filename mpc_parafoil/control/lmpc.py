@@ -54,6 +54,7 @@ from mpc_parafoil.trim import trim
 __all__ = ["LinearMPC", "LinearMPCSettings"]
 
 Array = npt.NDArray[np.float64]
+MAX_HORIZON = 1000  # steps: far beyond any drop; bounds the QP's size (a typo, not a hang)
 NX = 4  # [phi, psi, p, r]
 _NO_TIME_LIMIT = 1e10  # s: OSQP's "no time limit"
 
@@ -120,7 +121,8 @@ class LinearMPCSettings:
 
     def __post_init__(self) -> None:
         checks: dict[str, tuple[str, Callable[[Any], bool]]] = {
-            "dt": ("> 0 s", lambda v: v > 0.0), "horizon": ("an integer >= 1", lambda v: v >= 1),
+            "dt": ("> 0 s", lambda v: v > 0.0), "horizon": (f"an integer in [1, {MAX_HORIZON}]",
+                                                     lambda v: 1 <= v <= MAX_HORIZON),
             "q_heading": ("> 0", lambda v: v > 0), "q_roll": (">= 0", lambda v: v >= 0),
             "r_input": (">= 0", lambda v: v >= 0), "r_rate": (">= 0", lambda v: v >= 0),
             "terminal_weight": (">= 0", lambda v: v >= 0),

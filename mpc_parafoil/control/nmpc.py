@@ -79,6 +79,7 @@ __all__ = ["NMPCSettings", "NonlinearMPC"]
 
 Array = npt.NDArray[np.float64]
 NX, NU = 12, 2
+MAX_HORIZON = 200  # intervals (50 s at 0.25 s): the condensing is O(N^2), the codegen larger
 MAX_SUBSTEP = 0.025  # s: RK4 stability limit for the 9 ms mode of warg-2006 (2.785 * 9 ms)
 REG = 1e-9  # Levenberg-Marquardt term on the step, see _build
 AUTO_SUBSTEP = 0.02  # s: sub-step used when substeps = 0 (automatic)
@@ -201,7 +202,8 @@ class NMPCSettings:
     def __post_init__(self) -> None:
         ints = ("horizon", "substeps", "max_iter", "qp_max_iter")
         checks: dict[str, tuple[str, Callable[[Any], bool]]] = {
-            "dt": ("> 0 s", lambda v: v > 0.0), "horizon": ("an integer >= 1", lambda v: v >= 1),
+            "dt": ("> 0 s", lambda v: v > 0.0), "horizon": (f"an integer in [1, {MAX_HORIZON}]",
+                                                     lambda v: 1 <= v <= MAX_HORIZON),
             "substeps": ("an integer >= 0", lambda v: v >= 0),
             "q_along": (">= 0", lambda v: v >= 0), "q_cross": (">= 0", lambda v: v >= 0),
             "q_alt": (">= 0", lambda v: v >= 0), "q_heading": (">= 0", lambda v: v >= 0),

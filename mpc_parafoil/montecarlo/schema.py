@@ -67,6 +67,7 @@ PLANTS: tuple[str, ...] = get_args(Plant)
 autopilot (``[scenario]`` or ``[grid]``, default ``"rigid6"``)."""
 
 NO_FAULT = "none"
+MAX_N = 1_000_000  # drops per cell: bounds a study a typo could make endless
 """The value of the ``fault`` key that flies no fault (the baseline); not a ``[[faults]]`` label."""
 
 
@@ -315,8 +316,8 @@ class Study:
     faults: tuple[FaultSpec, ...] = ()
 
     def __post_init__(self) -> None:
-        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
-            raise StudyError(f"Study.n: expected an integer >= 1 (drops per cell), "
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or not 1 <= self.n <= MAX_N:
+            raise StudyError(f"Study.n: expected an integer in [1, {MAX_N}] (drops per cell), "
                              f"got {self.n!r}")
 
     @property
@@ -487,8 +488,8 @@ def load_study(path: str | Path) -> Study:
     name = _coerce(head.get("name", p.stem), str, "[study] name", p)
     seed = _coerce(head.get("seed", 0), int, "[study] seed", p)
     n = _coerce(head.get("n", 1), int, "[study] n", p)
-    if seed < 0 or n < 1:
-        raise _fail(p, "[study] seed / n", "seed >= 0 and n >= 1", (seed, n))
+    if seed < 0 or not 1 <= n <= MAX_N:
+        raise _fail(p, "[study] seed / n", f"seed >= 0 and n in [1, {MAX_N}]", (seed, n))
     description = _coerce(head.get("description", ""), str, "[study] description", p)
     common = {"name": name, "description": description, "path": str(p), "seed": seed, "n": n}
     if kind == "simulate":
