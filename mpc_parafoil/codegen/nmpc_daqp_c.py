@@ -172,6 +172,10 @@ static double lam_[NCON];
 static double d_[NW];
 static double pd_[NW];
 static double yc_[NCON];
+#define NOUT 12
+static double *const lin_out_[NOUT] = {f_, grad_, g_, c_, px_, pc_, qc_, ac_, lc_, uc_, tm_, tv_};
+static const int lin_len_[NOUT] = {1, NW, NG, NCON, NNZP, NZC * NZC, NZC, NCON * NZC, NCON, NCON,
+                                   NG * NUN, NG};
 static DAQPWorkspace daqp_;
 static DAQPProblem qp_;
 static int daqp_ready_ = 0;
@@ -349,13 +353,11 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
     int it;
     int i;
 
-    if (!daqp_ready_) {
-        info->iterations = 0;
-        info->sqp_iterations = 0;
-        fallback(u, info, PF_NMPC_STATUS_FAILED);
+    if (!begin_step(x, ref, u, info, &n_it)) {
         return 1;
     }
-    if (!begin_step(x, ref, u, info, &n_it)) {
+    if (!daqp_ready_) {  /* stepped before pf_nmpc_init */
+        fallback(u, info, PF_NMPC_STATUS_FAILED);
         return 1;
     }
     for (it = 1; it <= n_it; it++) {
@@ -364,25 +366,15 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
         info->sqp_iterations = it;
         arg_[0] = w_;
         arg_[1] = p_;
-        res_[0] = f_;
-        res_[1] = grad_;
-        res_[2] = g_;
-        res_[3] = c_;
-        res_[4] = px_;
-        res_[5] = pc_;
-        res_[6] = qc_;
-        res_[7] = ac_;
-        res_[8] = lc_;
-        res_[9] = uc_;
-        res_[10] = tm_;
-        res_[11] = tv_;
+        for (i = 0; i < NOUT; i++) {
+            res_[i] = lin_out_[i];
+        }
         pf_nmpc_linearize(arg_, res_, iw_, work_, 0);
-        if (!isfinite(f_[0]) || !finite_all(grad_, NW) || !finite_all(g_, NG)
-            || !finite_all(c_, NCON) || !finite_all(px_, NNZP) || !finite_all(pc_, NZC * NZC)
-            || !finite_all(qc_, NZC) || !finite_all(ac_, NCON * NZC) || !finite_all(lc_, NCON)
-            || !finite_all(uc_, NCON) || !finite_all(tm_, NG * NUN) || !finite_all(tv_, NG)) {
-            fallback(u, info, PF_NMPC_STATUS_FAILED);
-            return 0;
+        for (i = 0; i < NOUT; i++) {
+            if (!finite_all(lin_out_[i], lin_len_[i])) {
+                fallback(u, info, PF_NMPC_STATUS_FAILED);
+                return 0;
+            }
         }
         qp = solve_qp(&qp_its);
         info->iterations += qp_its;
