@@ -52,15 +52,17 @@ def daqp_version() -> str:
 
 
 def _csrc_in(folder: Path) -> Path | None:
-    """The folder under ``folder`` holding DAQP's ``src/daqp.c`` and ``include/daqp.h``."""
+    """The folder under ``folder`` holding DAQP's sources (:func:`_complete`)."""
     for cand in (folder, folder / "csrc", *sorted(folder.glob("*/csrc"))):
-        if (cand / "src" / "daqp.c").is_file() and (cand / "include" / "daqp.h").is_file():
+        if _complete(cand):
             return cand
     return None
 
 
 def _complete(csrc: Path) -> bool:
-    return all((csrc / "src" / name).is_file() for name in DAQP_C_FILES)
+    """``csrc`` holds every translation unit of :data:`DAQP_C_FILES` and ``include/daqp.h``."""
+    return (csrc / "include" / "daqp.h").is_file() and all(
+        (csrc / "src" / name).is_file() for name in DAQP_C_FILES)
 
 
 def _unpack(data: bytes, version: str, dest: Path) -> Path:
@@ -90,7 +92,7 @@ def _unpack(data: bytes, version: str, dest: Path) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
         raise CodegenError(f"daqp-{version}.tar.gz: expected a gzip tar archive, got {exc}"
                            ) from exc
-    if not _complete(tmp) or not (tmp / "include" / "daqp.h").is_file():
+    if not _complete(tmp):
         shutil.rmtree(tmp, ignore_errors=True)
         raise CodegenError(f"daqp-{version}.tar.gz: expected csrc/src/{{{','.join(DAQP_C_FILES)}}}"
                            " and csrc/include/daqp.h, got an archive without them")
@@ -185,7 +187,7 @@ def daqp_sources(version: str | None = None) -> Path:
         given = Path(env).expanduser()
         if given.is_dir():
             found = _csrc_in(given)
-            if found is None or not _complete(found):
+            if found is None:
                 raise CodegenError(f"${ENV_VAR}={env}: expected a folder with DAQP's src/*.c "
                                    "and include/daqp.h (its csrc), got a folder without them")
             return found
@@ -194,7 +196,7 @@ def daqp_sources(version: str | None = None) -> Path:
         raise CodegenError(f"${ENV_VAR}={env}: expected a folder or a daqp-{version}.tar.gz, "
                            "got no such path")
     cached = cache_dir() / f"daqp-{version}"
-    if _complete(cached) and (cached / "include" / "daqp.h").is_file():
+    if _complete(cached):
         return cached
     index = os.environ.get("PIP_INDEX_URL") or DEFAULT_INDEX
     return _unpack(_download(version, index), version, cached)
