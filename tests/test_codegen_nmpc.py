@@ -132,7 +132,7 @@ def test_header_layouts_match_the_settings(
     assert int(d["PF_NMPC_REF_REF_HEADINGS"]) == 3 * N
     assert int(d["PF_NMPC_REF_WIND"]) == 5 * N
     assert int(d["PF_NMPC_REF_U_PREV"]) == 5 * N + 3
-    assert int(d["PF_NMPC_SUBSTEPS"]) == s.n_substeps
+    assert int(d["PF_NMPC_SUBSTEPS"]) == mpc.substeps
     assert float(d["PF_NMPC_DT"]) == s.dt
     assert float(d["PF_NMPC_DESIGN_BRAKE"]) == s.design_brake
     assert lib.layout == gen.ref_layout(mpc)

@@ -11,10 +11,11 @@ from numpy.testing import assert_allclose
 
 from mpc_parafoil.control.base import Fallback, SolveStatus
 from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
-from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
+from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC, stable_substeps
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.stiffness import StepLimit
 from mpc_parafoil.trim import TrimPoint, trim
 
 N, DT = 10, 0.25
@@ -219,7 +220,6 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"dt": math.nan}, r"NMPCSettings\.dt: expected"),
     ({"horizon": 0}, r"NMPCSettings\.horizon: expected"),
     ({"horizon": 2.5}, r"NMPCSettings\.horizon: expected"),
-    ({"substeps": 5}, r"NMPCSettings\.substeps: expected dt / substeps <= 0\.025 s"),
     ({"substeps": -1}, r"NMPCSettings\.substeps: expected"),
     ({"q_heading": -1.0}, r"NMPCSettings\.q_heading: expected"),
     ({"r_ds": 0.0}, r"NMPCSettings\.r_ds: expected"),
@@ -239,11 +239,10 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"terminal_weight": True}, r"NMPCSettings\.terminal_weight: expected"),
     ({"qp_polish": 1}, r"NMPCSettings\.qp_polish: expected a bool or None"),
     ({"heading_error": "track"}, r"NMPCSettings\.heading_error: expected 'course' or"),
-], ids=["dt_zero", "dt_nan", "horizon_zero", "horizon_float", "substeps_unstable",
-        "substeps_negative", "q_heading_negative", "r_ds_zero", "no_da_weight", "da_max",
-        "ds_box", "rate_da", "phi_max", "slack_l2", "design_brake", "solver", "max_iter",
-        "time_limit", "kkt_tol", "qp_max_iter", "compile", "bool_weight", "qp_polish",
-        "heading_error"])
+], ids=["dt_zero", "dt_nan", "horizon_zero", "horizon_float", "substeps_negative",
+        "q_heading_negative", "r_ds_zero", "no_da_weight", "da_max", "ds_box", "rate_da",
+        "phi_max", "slack_l2", "design_brake", "solver", "max_iter", "time_limit", "kkt_tol",
+        "qp_max_iter", "compile", "bool_weight", "qp_polish", "heading_error"])
 def test_settings_validation(kwargs: dict, match: str) -> None:
     with pytest.raises(SolverError, match=match):
         NMPCSettings(**kwargs)
@@ -258,6 +257,35 @@ def test_auto_substeps() -> None:
     assert NMPCSettings().n_substeps == 13
     assert NMPCSettings(dt=1.0).n_substeps == 50
     assert NMPCSettings(dt=0.25, substeps=11).n_substeps == 11
+
+
+def _limit(step: float) -> StepLimit:
+    return StepLimit(step, 2.785 / step, complex(-2.785 / step), 0.0, 1.0, 5)
+
+
+def test_substeps_follow_the_model_stability_limit() -> None:
+    """Automatic: 0.02 s sub-steps unless 85 % of the model's RK4 limit is finer; set: refused
+    past the limit, with the count that would do."""
+    assert stable_substeps(NMPCSettings(), _limit(0.0233)) == 13  # warg-2006
+    assert stable_substeps(NMPCSettings(), _limit(0.268)) == 13  # snowflake: accuracy rules
+    assert stable_substeps(NMPCSettings(), _limit(0.000997)) == 296  # seed6 verbatim
+    assert stable_substeps(NMPCSettings(substeps=2), _limit(0.268)) == 2
+    assert stable_substeps(NMPCSettings(substeps=11), _limit(0.0233)) == 11
+    with pytest.raises(SolverError, match=r"NMPCSettings\.substeps: expected dt / substeps <= "
+                       r"0\.0233 s .*got 0\.025 s; use substeps >= 11"):
+        stable_substeps(NMPCSettings(substeps=10), _limit(0.0233))
+
+
+def test_unstable_substeps_refused_for_the_model(rigid6: ParafoilModel) -> None:
+    """10 sub-steps of 25 ms pass the settings but not warg-2006's yaw mode (119 1/s in the
+    tightest turn without symmetric brake: |R(h lambda)| = 1.23 > 1)."""
+    with pytest.raises(SolverError, match=r"expected dt / substeps <= 0\.02333 s \(RK4 stability "
+                       r"of the fastest mode of warg-2006, 119\.4 1/s at delta_s = 0, "
+                       r"delta_a = 1\), got 0\.025 s"):
+        NonlinearMPC(rigid6, NMPCSettings(substeps=10, compile=False))
+    c = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, compile=False))
+    assert c.substeps == NMPCSettings().n_substeps == 13
+    assert c.step_limit.step == pytest.approx(0.02333, rel=1e-3)
 
 
 def test_nmpc_autopilot_lands_on_a_ground_target() -> None:

@@ -74,15 +74,16 @@ from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.stiffness import StepLimit, rk4_step_limit
 
-__all__ = ["NMPCSettings", "NonlinearMPC"]
+__all__ = ["NMPCSettings", "NonlinearMPC", "stable_substeps"]
 
 Array = npt.NDArray[np.float64]
 NX, NU = 12, 2
 MAX_HORIZON = 200  # intervals (50 s at 0.25 s): the condensing is O(N^2), the codegen larger
-MAX_SUBSTEP = 0.025  # s: RK4 stability limit for the 9 ms mode of warg-2006 (2.785 * 9 ms)
 REG = 1e-9  # Levenberg-Marquardt term on the step, see _build
-AUTO_SUBSTEP = 0.02  # s: sub-step used when substeps = 0 (automatic)
+AUTO_SUBSTEP = 0.02  # s: sub-step used when substeps = 0 (automatic), unless the model needs less
+AUTO_MARGIN = 0.85  # automatic sub-steps: at most this fraction of the model's RK4 stability limit
 H_MAX = 1.0  # SQP line search: largest infeasibility (L1 of defects and violations) accepted
 GAMMA = 1e-5  # SQP line search: sufficient-decrease margin of the filter test
 Solver = Literal["rti", "sqp", "ipopt"]
@@ -105,9 +106,12 @@ class NMPCSettings:
     horizon : int
         Number of intervals N.
     substeps : int
-        RK4 sub-steps per interval; 0 (default) picks ``ceil(dt / 0.02 s)`` (13 at 0.25 s). The
-        fastest mode of warg-2006 (9 ms) makes RK4 unstable past ``dt / substeps = 0.025 s``,
-        which is rejected.
+        RK4 sub-steps per interval; 0 (default) picks ``ceil(dt / 0.02 s)`` (13 at 0.25 s), or
+        more where the model is stiffer: at most 85 % of its RK4 stability limit. The
+        controller computes that limit from the modes of the model's trims in the brake box
+        (:func:`~mpc_parafoil.stiffness.rk4_step_limit`; for warg-2006 the yaw damping,
+        119 1/s in the tightest turn without symmetric brake, limits the step to 23.3 ms) and
+        rejects a set value beyond it.
     q_along, q_cross, q_alt : float
         Weights on the along-track, cross-track and altitude position errors, 1/m^2.
     q_heading : float
@@ -250,10 +254,6 @@ class NMPCSettings:
                               f"got {self.qp_polish!r}")
         if not isinstance(self.compile, bool):
             raise SolverError(f"NMPCSettings.compile: expected a bool, got {self.compile!r}")
-        h = self.dt / self.n_substeps
-        if h > MAX_SUBSTEP:
-            raise SolverError(f"NMPCSettings.substeps: expected dt / substeps <= {MAX_SUBSTEP} s "
-                              f"(RK4 stability), got {h:.4g} s")
 
     @property
     def polish(self) -> bool:
@@ -262,8 +262,43 @@ class NMPCSettings:
 
     @property
     def n_substeps(self) -> int:
-        """RK4 sub-steps per interval actually used."""
+        """RK4 sub-steps per interval as set, or by the automatic rule ``ceil(dt / 0.02 s)``
+        (the controller takes more where the model's stability limit asks for them:
+        :attr:`NonlinearMPC.substeps`)."""
         return self.substeps or max(1, math.ceil(self.dt / AUTO_SUBSTEP - 1e-9))
+
+    def trim_brakes(self) -> tuple[tuple[float, float], ...]:
+        """``(delta_s, delta_a)`` of the trims whose modes bound the RK4 sub-step: straight
+        glides at the lowest, middle and highest symmetric brake of the box, and the tightest
+        turns at the lowest and highest."""
+        lo, hi = self.ds_min, self.ds_max
+        return ((lo, 0.0), (lo, self.da_max), (0.5 * (lo + hi), 0.0), (hi, 0.0),
+                (hi, self.da_max))
+
+
+def stable_substeps(settings: NMPCSettings, limit: StepLimit, vehicle: str = "the model"
+                    ) -> int:
+    """RK4 sub-steps per interval for ``settings`` on a model with the stability ``limit``.
+
+    Automatic (``substeps = 0``): the finer of ``ceil(dt / 0.02 s)`` and
+    ``ceil(dt / (0.85 limit.step))``. Set: checked against the limit.
+
+    Raises
+    ------
+    SolverError
+        If the set sub-step exceeds the limit: RK4 would amplify the fastest mode.
+    """
+    dt = settings.dt
+    if settings.substeps == 0:
+        return max(settings.n_substeps, math.ceil(dt / (AUTO_MARGIN * limit.step) - 1e-9))
+    h = dt / settings.substeps
+    if h > limit.step:
+        raise SolverError(
+            f"NMPCSettings.substeps: expected dt / substeps <= {limit.step:.4g} s (RK4 "
+            f"stability of the fastest mode of {vehicle}, {limit.rate:.4g} 1/s at delta_s = "
+            f"{limit.delta_s:g}, delta_a = {limit.delta_a:g}), got {h:.4g} s; use substeps >= "
+            f"{math.ceil(dt / limit.step - 1e-9)}")
+    return settings.substeps
 
 
 class NonlinearMPC:
@@ -290,6 +325,8 @@ class NonlinearMPC:
                               f"nu = {model.nu}")
         self.model = model
         self.settings = s = settings or NMPCSettings()
+        self.step_limit = rk4_step_limit(model, s.trim_brakes())
+        self.substeps = stable_substeps(s, self.step_limit, model.vehicle.name)
         N = s.horizon
         self.nw = NX * (N + 1) + NU * N + 2 * N
         self.np_ = NX + 3 * N + N + N + 3 + NU + 1
@@ -304,7 +341,7 @@ class NonlinearMPC:
     def _interval(self) -> tuple[ca.Function, ca.Function]:
         """``F(x, u, wind) -> xf`` and ``FJ(x, u, wind) -> (xf, A, B)`` over one interval."""
         s, f = self.settings, self.model.dynamics
-        h = s.dt / s.n_substeps
+        h = s.dt / self.substeps
         x, u, wd = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("wind", 3)
         k1 = f(x, u, wd)
         k2 = f(x + 0.5 * h * k1, u, wd)
@@ -315,14 +352,14 @@ class NonlinearMPC:
                                                         ca.jacobian(xf, u)])
         xm, um, wm = ca.MX.sym("x", NX), ca.MX.sym("u", NU), ca.MX.sym("wind", 3)
         xk, A, B = xm, ca.MX.eye(NX), ca.MX(NX, NU)
-        for _ in range(s.n_substeps):
+        for _ in range(self.substeps):
             xk, Aj, Bj = sub(xk, um, wm)
             A, B = ca.mtimes(Aj, A), ca.mtimes(Aj, B) + Bj
         FJ = ca.Function("nmpc_interval_jac", [xm, um, wm], [xk, A, B])
         # values only (a call of ``sub`` would evaluate its Jacobians too)
         sub_value = ca.Function("nmpc_rk4_sub_value", [x, u, wd], [xf])
         xk = xm
-        for _ in range(s.n_substeps):
+        for _ in range(self.substeps):
             xk = sub_value(xk, um, wm)
         F = ca.Function("nmpc_interval", [xm, um, wm], [xk])
         return F, FJ
