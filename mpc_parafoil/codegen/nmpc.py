@@ -276,15 +276,22 @@ def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLib
         a_colind=c_array("a_colind_", A.colind(), "int"),
         a_row=c_array("a_row_", A.row(), "int"),
         state=state_c(funcs))
+    osqp_src = sorted(p.relative_to(folder).as_posix() for p in (osqp_dir / "src").glob("*.c"))
+    return _finish(mpc, folder, vehicle, source, replace(s, qp_solver="osqp"),
+                   [f"osqp/{PREFIX}workspace.c", *osqp_src],
+                   ["osqp", "osqp/inc/public", "osqp/inc/private"])
+
+
+def _finish(mpc: NonlinearMPC, folder: Path, vehicle: str, source: str,
+            settings: NMPCSettings, sources: list[str], includes: list[str]
+            ) -> GeneratedLibrary:
+    """Write the header and the step's source, the Makefile and the manifest; the step, the
+    generated Functions and ``sources`` make the library, compiled with ``includes``."""
     (folder / f"pf_{NAME}.h").write_text(header(mpc, vehicle, ref_layout(mpc)))
     (folder / f"pf_{NAME}.c").write_text(source)
     lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=mpc.np_ - NX, nu=NU,
-                           nz=mpc.nw, settings=settings_dict(replace(s, qp_solver="osqp")),
-                           layout=ref_layout(mpc))
-    osqp_src = sorted(p.relative_to(folder).as_posix() for p in (osqp_dir / "src").glob("*.c"))
-    write_project(lib, [f"pf_{NAME}.c", f"pf_{NAME}_funcs.c", f"osqp/{PREFIX}workspace.c",
-                        *osqp_src],
-                  [".", "osqp", "osqp/inc/public", "osqp/inc/private"])
+                           nz=mpc.nw, settings=settings_dict(settings), layout=ref_layout(mpc))
+    write_project(lib, [f"pf_{NAME}.c", f"pf_{NAME}_funcs.c", *sources], [".", *includes])
     lib.write_manifest()
     return lib
 
@@ -321,17 +328,11 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
         iter_limit=s.qp_max_iter, rows=c_array("rows_", cqp.rows, "int"),
         p_colind=c_array("p_colind_", P.colind(), "int"), p_row=c_array("p_row_", P.row(), "int"),
         state=state_c(funcs))
-    (folder / f"pf_{NAME}.h").write_text(header(mpc, vehicle, ref_layout(mpc)))
-    (folder / f"pf_{NAME}.c").write_text(source)
     (folder / f"pf_{NAME}_daqp_alloc.h").write_text(daqp_c.ALLOC_HEADER)
     (folder / f"pf_{NAME}_daqp_alloc.c").write_text(daqp_c.ALLOC_SOURCE.substitute(
         bytes=daqp_c.arena_bytes(nzc, mpc._nc, nms), align=daqp_c.ALIGN))
-    lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=mpc.np_ - NX, nu=NU,
-                           nz=mpc.nw, settings=settings_dict(s), layout=ref_layout(mpc))
-    write_project(lib, [f"pf_{NAME}.c", f"pf_{NAME}_funcs.c", f"pf_{NAME}_daqp_alloc.c",
-                        *wrappers], [".", "daqp/include"])
-    lib.write_manifest()
-    return lib
+    return _finish(mpc, folder, vehicle, source, s, [f"pf_{NAME}_daqp_alloc.c", *wrappers],
+                   ["daqp/include"])
 
 
 def settings_dict(settings: NMPCSettings) -> dict[str, Any]:
