@@ -14,10 +14,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scipy.signal
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 
 from mpc_parafoil import SolverError, glide_polar, linearize, trim
-from mpc_parafoil.control.base import SolveStatus
+from mpc_parafoil.control.base import Fallback, SolveStatus
 from mpc_parafoil.control.pole_placement import (
     LAT,
     LON,
@@ -352,9 +352,8 @@ def test_settings_validation(kwargs, match) -> None:
 
 STEP_ERRORS = [
     ("x-short", {"x": np.zeros(9)}, r"x: expected 12 finite state values, got 9"),
-    ("x-nan", {"x": np.full(12, np.nan)}, r"x: expected 12 finite"),
-    ("alpha-nan", {"alpha_ref": math.nan}, r"alpha_ref: expected a finite angle in rad"),
     ("psi-bool", {"psi_ref": True}, r"psi_ref: expected a finite angle in rad"),
+    ("alpha-str", {"alpha_ref": "0.3"}, r"alpha_ref: expected a finite angle in rad"),
     ("wind-shape", {"wind": (1.0, 2.0)}, r"wind: expected 3 finite values"),
 ]
 
@@ -365,3 +364,22 @@ def test_step_validation(controller, glide, changes, match) -> None:
     args = {"x": glide.x, "alpha_ref": 0.37, "psi_ref": 0.0, "wind": (0.0, 0.0, 0.0), **changes}
     with pytest.raises(SolverError, match=match):
         controller.step(**args)
+
+
+@pytest.mark.parametrize("changes", [{"x": np.full(12, np.nan)}, {"alpha_ref": math.nan},
+                                     {"psi_ref": math.inf}, {"wind": (0.0, math.nan, 0.0)}],
+                         ids=["x-nan", "alpha-nan", "psi-inf", "wind-nan"])
+def test_non_finite_input_gives_the_counted_safe_command(controller, glide, changes) -> None:
+    """Like the MPCs: the design trim's brakes, FAILED, SAFE_COMMAND, counted; the
+    integrators untouched, and the next finite step is the law's again."""
+    controller.reset()
+    args = {"x": glide.x, "alpha_ref": 0.37, "psi_ref": 0.0, "wind": (0.0, 0.0, 0.0)}
+    controller.step(**args)
+    xi, before = controller.xi.copy(), controller.fallbacks
+    r = controller.step(**{**args, **changes})
+    assert r.status is SolveStatus.FAILED and r.fallback is Fallback.SAFE_COMMAND
+    assert_allclose(r.u, np.clip(controller.linear.u0, controller.u_lower, controller.u_upper))
+    assert controller.fallbacks == before + 1 and r.info["reason"] == "non-finite input"
+    assert_array_equal(controller.xi, xi)
+    ok = controller.step(**args)
+    assert ok.fallback is Fallback.NONE and ok.status is SolveStatus.NOT_AN_OPTIMIZER

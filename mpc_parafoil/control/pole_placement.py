@@ -41,7 +41,7 @@ import numpy.typing as npt
 import scipy.signal
 
 from mpc_parafoil._checks import float_array, is_finite, short_repr
-from mpc_parafoil.control.base import SolveStatus, StepResult
+from mpc_parafoil.control.base import Fallback, SolveStatus, StepResult
 from mpc_parafoil.errors import ModelError, SolverError
 from mpc_parafoil.frames import dcm_body_from_ned
 from mpc_parafoil.linearize import WIND_STATES, LinearModel, discretize, linearize, wind_axes_state
@@ -492,12 +492,16 @@ class PolePlacement:
         The design model; ``linear.x0``, ``linear.u0`` are ``z0``, ``u0``.
     poles : (11,) complex array
         The requested poles, 1/s.
+    fallbacks : int
+        Steps given non-finite numbers (state, wind or references), which returned the safe
+        command (the design trim's brakes, saturated) instead of the law's.
     """
 
     def __init__(self, model: ParafoilModel, settings: PolePlacementSettings | None = None,
                  linear: LinearModel | None = None) -> None:
         self.model = model
         self.settings = s = settings or PolePlacementSettings()
+        self.fallbacks = 0
         lo, hi = np.asarray(s.u_lower, dtype=float), np.asarray(s.u_upper, dtype=float)
         if np.any(lo < model.input_lower) or np.any(hi > model.input_upper):
             raise SolverError(f"u_lower, u_upper: expected a box within the model's "
@@ -625,19 +629,34 @@ class PolePlacement:
         StepResult
             ``u = [delta_s, delta_a]`` (absolute, saturated); ``info`` holds ``u_unsaturated``,
             ``saturated``, ``error`` ``[alpha - alpha_ref, psi - psi_ref]`` (rad), ``xi`` (after
-            the update) and ``integrating``.
+            the update) and ``integrating``. Non-finite numbers in ``x``, ``wind`` or the
+            references give the safe command instead, the design trim's brakes (status
+            ``FAILED``, ``Fallback.SAFE_COMMAND``, counted in :attr:`fallbacks`; the
+            integrators are left as they are), like the MPCs' fallback.
+
+        Raises
+        ------
+        SolverError
+            If ``x`` or ``wind`` has the wrong size, or a reference is not a number.
         """
         t0 = time.perf_counter()
         x_ = np.asarray(x, dtype=float).ravel()
         w_ = np.asarray(wind, dtype=float).ravel()
-        if x_.size != 12 or not np.all(np.isfinite(x_)):
+        if x_.size != 12:
             raise SolverError(f"x: expected 12 finite state values, got {x_.size}: {x_}")
-        if w_.size != 3 or not np.all(np.isfinite(w_)):
+        if w_.size != 3:
             raise SolverError(f"wind: expected 3 finite values, m/s, got {w_}")
         for name, val in (("alpha_ref", alpha_ref), ("psi_ref", psi_ref)):
-            if isinstance(val, bool) or not isinstance(val, int | float | np.floating) or \
-                    not math.isfinite(val):
+            if isinstance(val, bool) or not isinstance(val, int | float | np.floating):
                 raise SolverError(f"{name}: expected a finite angle in rad, got {val!r}")
+        if not (np.all(np.isfinite(x_)) and np.all(np.isfinite(w_))
+                and math.isfinite(alpha_ref) and math.isfinite(psi_ref)):
+            self.fallbacks += 1
+            u_safe = np.clip(self.linear.u0, self.u_lower, self.u_upper)
+            return StepResult(u=u_safe, status=SolveStatus.FAILED,
+                              fallback=Fallback.SAFE_COMMAND,
+                              solve_time=time.perf_counter() - t0, plan=u_safe[None, :],
+                              info={"reason": "non-finite input"})
         s = self.settings
         xa = x_.copy()
         if np.any(w_ != 0.0):
