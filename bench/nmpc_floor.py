@@ -43,7 +43,7 @@ import numpy as np
 from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle
-from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
+from mpc_parafoil.control.nmpc import NX, NMPCSettings, NonlinearMPC
 from mpc_parafoil.jit import native
 from mpc_parafoil.stiffness import rk4_step_limit
 from mpc_parafoil.trim import trim
@@ -90,17 +90,16 @@ def _stiffness(model: Any, settings: NMPCSettings) -> dict[str, Any]:
             "straight_glide_fastest_rate_per_s_by_delta_s": glides}
 
 
-def _substep_instructions(model: Any, h: float) -> int:
-    """Instructions of one RK4 sub-step with its exact Jacobians (as ``_interval`` builds it)."""
-    f = model.dynamics
-    x, u, wd = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("wind", 3)
-    k1 = f(x, u, wd)
-    k2 = f(x + 0.5 * h * k1, u, wd)
-    k3 = f(x + 0.5 * h * k2, u, wd)
-    k4 = f(x + h * k3, u, wd)
-    xf = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    sub = ca.Function("sub", [x, u, wd], [xf, ca.jacobian(xf, x), ca.jacobian(xf, u)])
-    return int(sub.n_instructions())
+def _substep_instructions(FJ: ca.Function) -> int:
+    """Instructions of the RK4 sub-step with its exact Jacobians that the controller's interval
+    Jacobian ``FJ`` (``NonlinearMPC._interval``) calls."""
+    for k in range(FJ.n_instructions()):
+        node = FJ.instruction_MX(k)
+        if not node.is_null() and node.is_call():
+            sub = node.which_function()
+            if sub.name() == "nmpc_rk4_sub":
+                return int(sub.n_instructions())
+    raise RuntimeError(f"{FJ.name()}: expected a call of nmpc_rk4_sub, got none")
 
 
 def _prediction_errors(model: Any, dt: float, N: int, sequences: int
@@ -149,15 +148,17 @@ def run(quick: bool, log: Any) -> dict[str, Any]:
     wind = np.array([1.0, 0.5, 0.0])
     w = np.r_[X.ravel(order="F"), U.ravel(order="F"), np.zeros(2 * N)]
     timers: dict[int, tuple[Any, Any]] = {}
+    ops: dict[int, int] = {}
     for n in sorted({min_substeps, *SUBSTEPS}):
         log(f"{n} sub-steps: building and compiling")
         mpc = NonlinearMPC(model, NMPCSettings(substeps=n, compile=False))
         p = np.zeros(mpc.np_)
         p[:NX] = X[:, 0]
         p[NX + 5 * N:NX + 5 * N + 3] = wind
-        FJ = _dense(mpc._interval()[1].map(N))
+        FJ = mpc._interval()[1]
+        ops[n] = _substep_instructions(FJ)
         ins = [X[:, :N].ravel(order="F"), U.ravel(order="F"), np.tile(wind, N)]
-        timers[n] = (_timer(FJ, ins), _timer(mpc._step_lin, [w, p]))
+        timers[n] = (_timer(_dense(FJ.map(N)), ins), _timer(mpc._step_lin, [w, p]))
     # rounds over all cases in turn, so that a change of the machine's load hits all of them
     samples: dict[int, tuple[list[float], list[float]]] = {n: ([], []) for n in timers}
     for _ in range(rounds):
@@ -166,19 +167,18 @@ def run(quick: bool, log: Any) -> dict[str, Any]:
             samples[n][1].extend(t_lin(10))
     cases: dict[str, Any] = {}
     for n, (s_int, s_lin) in samples.items():
-        ops = _substep_instructions(model, dt / n)
         t_i, t_l = float(np.median(s_int)), float(np.median(s_lin))
         cases[str(n)] = {
             "substep_s": float(f"{dt / n:.4g}"),
             "h_lambda": float(f"{stiff['fastest_rate_per_s'] * dt / n:.3g}"),
             "stable": n >= min_substeps,
-            "instructions_per_substep": ops,
-            "instructions_per_step": ops * n * N,
+            "instructions_per_substep": ops[n],
+            "instructions_per_step": ops[n] * n * N,
             "interval_jacobians_us": float(f"{t_i:.4g}"),
             "linearization_us": float(f"{t_l:.4g}"),
             "interval_share_of_linearization": float(f"{t_i / t_l:.3g}"),
             "us_per_substep": float(f"{t_i / (n * N):.3g}"),
-            "giga_instructions_per_s": float(f"{ops * n * N / t_i / 1e3:.3g}"),
+            "giga_instructions_per_s": float(f"{ops[n] * n * N / t_i / 1e3:.3g}"),
         }
     log("prediction errors")
     accuracy = _prediction_errors(model, dt, N, sequences)
