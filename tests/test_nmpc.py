@@ -15,7 +15,7 @@ from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC, stable_substep
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.stiffness import StepLimit
+from mpc_parafoil.stiffness import StepLimit, rk4_growth
 from mpc_parafoil.trim import TrimPoint, trim
 
 N, DT = 10, 0.25
@@ -278,7 +278,7 @@ def test_substeps_follow_the_model_stability_limit() -> None:
 
 def test_unstable_substeps_refused_for_the_model(rigid6: ParafoilModel) -> None:
     """10 sub-steps of 25 ms pass the settings but not warg-2006's yaw mode (119 1/s in the
-    tightest turn without symmetric brake: |R(h lambda)| = 1.23 > 1)."""
+    tightest turn without symmetric brake: |R(h lambda)| = 1.34 > 1)."""
     with pytest.raises(SolverError, match=r"expected dt / substeps <= 0\.02333 s \(RK4 stability "
                        r"of the fastest mode of warg-2006, 119\.4 1/s at delta_s = 0, "
                        r"delta_a = 1\), got 0\.025 s"):
@@ -286,6 +286,8 @@ def test_unstable_substeps_refused_for_the_model(rigid6: ParafoilModel) -> None:
     c = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, compile=False))
     assert c.substeps == NMPCSettings().n_substeps == 13
     assert c.step_limit.step == pytest.approx(0.02333, rel=1e-3)
+    assert rk4_growth(0.025 * c.step_limit.eigenvalue) == pytest.approx(1.343, abs=1e-3)
+    assert rk4_growth(DT / c.substeps * c.step_limit.eigenvalue) < 0.5
 
 
 def test_nmpc_autopilot_lands_on_a_ground_target() -> None:
