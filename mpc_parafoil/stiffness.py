@@ -3,9 +3,10 @@
 An explicit integrator is stable on a linear mode ``lambda`` only while ``h lambda`` lies in its
 stability region; for classical RK4 that is ``|R(h lambda)| <= 1`` with
 ``R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24``, which meets the negative real axis at
-``z = -2.785``. :func:`rk4_step_limit` linearizes the model (its exact CasADi Jacobian) at the
-steady glides and turns of a set of brake settings, and returns the smallest such step over
-their decaying modes, with the mode and trim that set it. Growing or neutral modes (the
+``z = -2.785``. :func:`rk4_step_limit` linearizes the model at the steady glides and turns of a
+set of brake settings (:func:`~mpc_parafoil.linearize.linearize`, the exact CasADi Jacobian),
+and returns the smallest such step over their decaying modes, with the mode and trim that set
+it. Growing or neutral modes (the
 positions, the heading, a spiral divergence) do not limit the step: RK4 follows them at any
 step with its usual accuracy.
 
@@ -20,10 +21,10 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from mpc_parafoil.errors import TrimError
+from mpc_parafoil.linearize import linearize
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.trim import trim
 
@@ -96,11 +97,6 @@ def rk4_step_limit(model: ParafoilModel,
         If none of the trims converges.
     """
     brakes = tuple(brakes)
-    x = ca.SX.sym("x", model.nx)
-    u = ca.SX.sym("u", model.nu)
-    wind = ca.SX.sym("wind", 3)
-    jac = ca.Function("stiffness_state_jacobian", [x, u, wind],
-                      [ca.jacobian(model.dynamics(x, u, wind), x)])
     best: StepLimit | None = None
     examined = 0
     for ds, da in brakes:
@@ -109,7 +105,8 @@ def rk4_step_limit(model: ParafoilModel,
         except TrimError:
             continue
         examined += 1
-        eig = np.linalg.eigvals(np.asarray(jac(tp.x, tp.u, np.zeros(3)), dtype=float))
+        # body axes without the positions, which feed nothing back (their modes are zeros)
+        eig = np.linalg.eigvals(np.asarray(linearize(model, tp).A, dtype=float))
         for lam in eig[eig.real < 0.0]:
             rate = abs(lam)
             step = _radius(lam / rate) / rate

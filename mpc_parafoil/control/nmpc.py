@@ -317,6 +317,16 @@ class NonlinearMPC:
         Number of steps that applied a fallback.
     compiled : bool
         Whether the linearization runs as compiled C.
+    step_limit : StepLimit
+        The model's RK4 stability limit over :meth:`NMPCSettings.trim_brakes`.
+    substeps : int
+        RK4 sub-steps per interval in use (:func:`stable_substeps`).
+
+    Raises
+    ------
+    SolverError
+        If the model is not 12 states and 2 inputs, or the set sub-step exceeds
+        ``step_limit``.
     """
 
     def __init__(self, model: ParafoilModel, settings: NMPCSettings | None = None) -> None:
