@@ -31,7 +31,7 @@ from mpc_parafoil.vehicle import (
 )
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
-BUILTINS = ("seed-2006-verbatim", "snowflake", "warg-2006")
+BUILTINS = ("seed-2006-verbatim", "snowflake", "warg-2006", "warg-2006-seed-inertia")
 SECTIONS = ("environment", "mass", "canopy", "payload", "apparent_mass", "aero")
 DELETE = object()  # mutation value meaning "remove this key"
 
@@ -594,7 +594,7 @@ def test_unknown_builtin_raises(name: str, monkeypatch: pytest.MonkeyPatch, tmp_
     monkeypatch.chdir(tmp_path)  # so that no relative path happens to exist
     pattern = (
         r"^vehicle: expected a built-in vehicle name "
-        r"\(seed-2006-verbatim, snowflake, warg-2006\) or a \.toml path, got '"
+        r"\(seed-2006-verbatim, snowflake, warg-2006, warg-2006-seed-inertia\) or a \.toml path, got '"
         + re.escape(name)
         + "'"
     )
