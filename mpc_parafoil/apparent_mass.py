@@ -18,9 +18,10 @@ import casadi as ca
 import numpy as np
 
 from mpc_parafoil.frames import skew
+from mpc_parafoil.mass_properties import enclosed_air_matrix
 from mpc_parafoil.vehicle import Vehicle
 
-__all__ = ["lissaman_brown", "transfer_to_point"]
+__all__ = ["enclosed_air", "lissaman_brown", "transfer_to_point"]
 
 Sym = Any
 
@@ -53,6 +54,18 @@ def lissaman_brown(vehicle: Vehicle, alpha: Sym | None = None) -> tuple[Sym, ...
     IB = rho * am.k_ib * 4.0 / (48.0 * np.pi) * c**4 * b
     IC = rho * am.k_ic * np.pi / 48.0 * t**2 * b**3
     return A, B, C, IA, IB, IC
+
+
+def enclosed_air(vehicle: Vehicle) -> np.ndarray:
+    """6x6 mass of the air inside the canopy about the canopy point (zero when not modelled).
+
+    Its volume is ``apparent_mass.enclosed_volume_factor * t c b``; it moves rigidly with the
+    canopy (:func:`mpc_parafoil.mass_properties.enclosed_air_matrix`).
+    """
+    cp = vehicle.canopy
+    volume = vehicle.apparent_mass.enclosed_volume_factor * cp.thickness * cp.chord * cp.span
+    return enclosed_air_matrix(volume, vehicle.environment.air_density, cp.span, cp.chord,
+                               cp.thickness, cp.arc_height)
 
 
 def transfer_to_point(m_p: np.ndarray, r_p: np.ndarray) -> np.ndarray:

@@ -41,9 +41,10 @@ import math
 import os
 import re
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -400,6 +401,12 @@ def _join_negative_lists(args: list[str]) -> list[str]:
     return out
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    """Print a warning as one line ``mpc-parafoil: warning: <message>`` on standard error."""
+    print(f"{PROG}: warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``mpc-parafoil`` with ``argv`` (default ``sys.argv[1:]``).
 
@@ -424,7 +431,9 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help and --version
         return exc.code if isinstance(exc.code, int) else EXIT_OK
     try:
-        code: int = args.handler(args, args_list)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            code: int = args.handler(args, args_list)
     except MpcParafoilError as exc:
         return _fail(str(exc))
     except BrokenPipeError:  # stdout closed early (``| head``): stop quietly

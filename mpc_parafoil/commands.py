@@ -35,6 +35,7 @@ from mpc_parafoil.plots import (
 )
 from mpc_parafoil.polar import TurnPerformance, glide_polar, turn_performance
 from mpc_parafoil.simulate import release_state, simulate
+from mpc_parafoil.stiffness import warn_fast_modes
 from mpc_parafoil.trajectory import FAILURE_STATUSES, Trajectory
 from mpc_parafoil.trim import trim
 from mpc_parafoil.vehicle import DEFAULT_VEHICLE, available_vehicles, load_vehicle
@@ -83,7 +84,10 @@ def _print_json(obj: Any) -> None:
 
 
 def _model(vehicle: str | Path, formulation: str, munk: bool) -> ParafoilModel:
-    return build_model(load_vehicle(vehicle), formulation, ModelOptions(munk_moment=munk))
+    model = build_model(load_vehicle(vehicle), formulation, ModelOptions(munk_moment=munk))
+    warn_fast_modes(model)
+    return model
+
 
 
 def _fmt(value: Any) -> str:

@@ -49,3 +49,7 @@ class SensorError(MpcParafoilError, ValueError):
 
 class StudyError(MpcParafoilError, ValueError):
     """A study definition (TOML) is malformed, or a study's output folder does not match it."""
+
+
+class VehicleWarning(UserWarning):
+    """A vehicle loads and flies but one of its numbers is implausible (docs/model.md)."""

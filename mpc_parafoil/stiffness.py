@@ -18,17 +18,23 @@ seed's verbatim model it is below 1 ms (seed defect 4); for snowflake it is 0.28
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
-from mpc_parafoil.errors import TrimError
+from mpc_parafoil.errors import TrimError, VehicleWarning
 from mpc_parafoil.linearize import linearize
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.trim import trim
 
-__all__ = ["RK4_REAL_LIMIT", "StepLimit", "rk4_growth", "rk4_step_limit"]
+__all__ = ["FAST_MODE_LIMIT", "RK4_REAL_LIMIT", "StepLimit", "fast_mode_warnings", "rk4_growth",
+           "rk4_step_limit", "warn_fast_modes"]
+
+FAST_MODE_LIMIT = 50.0
+"""1/s: a decaying mode faster than this (a time constant under 20 ms) is reported as implausible
+for a parafoil; it usually means an inertia too small for the canopy (docs/model.md)."""
 
 RK4_REAL_LIMIT = 2.785293563405282
 """``|z|`` where RK4's stability region meets the negative real axis."""
@@ -119,3 +125,29 @@ def rk4_step_limit(model: ParafoilModel,
         return StepLimit(math.inf, 0.0, 0j, math.nan, math.nan, examined)
     return StepLimit(best.step, best.rate, best.eigenvalue, best.delta_s, best.delta_a,
                      examined)
+
+
+def fast_mode_warnings(model: ParafoilModel, limit: float = FAST_MODE_LIMIT) -> list[str]:
+    """What is implausibly fast among the modes of the straight glide without brake.
+
+    Returns one message naming the vehicle, the mode's eigenvalue and the limit when a decaying
+    mode has ``|lambda| > limit`` (1/s), else an empty list (also when the glide does not trim).
+    """
+    try:
+        tp = trim(model, 0.0, 0.0)
+    except TrimError:
+        return []
+    eig = np.linalg.eigvals(np.asarray(linearize(model, tp).A, dtype=float))
+    fast = [lam for lam in eig if lam.real < 0.0 and abs(lam) > limit]
+    if not fast:
+        return []
+    lam = max(fast, key=abs)
+    return [f"vehicle {model.vehicle.name}: a mode at {lam.real:.4g}{lam.imag:+.3g}j 1/s in the "
+            f"straight glide ({1e3 / abs(lam):.3g} ms), faster than {limit:g} 1/s; check the "
+            "inertia (docs/model.md, \"Inertia from components\")"]
+
+
+def warn_fast_modes(model: ParafoilModel, limit: float = FAST_MODE_LIMIT) -> None:
+    """Issue :func:`fast_mode_warnings` as :class:`~mpc_parafoil.errors.VehicleWarning`."""
+    for message in fast_mode_warnings(model, limit):
+        warnings.warn(message, VehicleWarning, stacklevel=2)

@@ -37,8 +37,9 @@ DELETE = object()  # mutation value meaning "remove this key"
 
 
 def _base() -> dict[str, Any]:
-    """The parsed warg-2006 file (``mutate`` copies it, never changes it)."""
-    return tomllib.loads((MODELS / "warg-2006.toml").read_text(encoding="utf-8"))
+    """The parsed warg-2006-seed-inertia file, whose ``[mass]`` gives the inertia directly
+    (``mutate`` copies it, never changes it)."""
+    return tomllib.loads((MODELS / "warg-2006-seed-inertia.toml").read_text(encoding="utf-8"))
 
 
 BASE = _base()
@@ -77,6 +78,8 @@ def _toml_value(value: Any) -> str:
         return json.dumps(value, ensure_ascii=False)  # a valid TOML basic string
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):  # an inline table
+        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
     raise TypeError(f"cannot write {value!r} as TOML")
 
 
@@ -115,7 +118,7 @@ def test_writer_round_trips_the_base_file(tmp_path: Path) -> None:
     assert tomllib.loads(dumps(BASE)) == BASE
     path = tmp_path / "copy.toml"
     path.write_text(dumps(BASE), encoding="utf-8")
-    assert load_vehicle(path) == load_vehicle("warg-2006")
+    assert load_vehicle(path) == load_vehicle("warg-2006-seed-inertia")
 
 
 def test_mutate_sets_and_deletes_without_touching_the_original() -> None:
@@ -563,7 +566,7 @@ def test_invalid_file_raises(tmp_path: Path, text: str, pattern: str) -> None:
 def test_file_not_utf8_raises(tmp_path: Path) -> None:
     path = tmp_path / "latin1.toml"
     path.write_bytes(
-        dumps(BASE).replace('name = "warg-2006"', 'name = "w\xe4rg"').encode("latin-1")
+        dumps(BASE).replace('name = "warg-2006-seed-inertia"', 'name = "w\xe4rg"').encode("latin-1")
     )
     with pytest.raises(VehicleError, match=r"latin1\.toml: expected a readable UTF-8 text file"):
         load_vehicle(path)
@@ -594,7 +597,8 @@ def test_unknown_builtin_raises(name: str, monkeypatch: pytest.MonkeyPatch, tmp_
     monkeypatch.chdir(tmp_path)  # so that no relative path happens to exist
     pattern = (
         r"^vehicle: expected a built-in vehicle name "
-        r"\(seed-2006-verbatim, snowflake, warg-2006, warg-2006-seed-inertia\) or a \.toml path, got '"
+        r"\(seed-2006-verbatim, snowflake, warg-2006, warg-2006-seed-inertia\) "
+        r"or a \.toml path, got '"
         + re.escape(name)
         + "'"
     )
@@ -632,7 +636,7 @@ SPOT_CHECKS: list[tuple[str, str, str, Any]] = [
     ("warg-mass", "warg-2006", "mass.mass", 4.0),
     ("warg-span", "warg-2006", "canopy.span", 2.1336),
     ("warg-rigging", "warg-2006", "canopy.rigging_deg", 10.0),
-    ("warg-jxx", "warg-2006", "mass.inertia_matrix", 0.18398206),
+    ("warg-jxx", "warg-2006-seed-inertia", "mass.inertia_matrix", 0.18398206),
     ("warg-convention", "warg-2006", "aero.convention", "per_radian"),
     ("warg-density", "warg-2006", "apparent_mass.include_density", True),
     ("seed-convention", "seed-2006-verbatim", "aero.convention", "seed_per_degree"),

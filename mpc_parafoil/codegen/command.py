@@ -128,6 +128,7 @@ def _command_line(args: argparse.Namespace, out: Path) -> str:
 def _work(args: argparse.Namespace) -> dict[str, Any]:
     from mpc_parafoil.codegen import common
     from mpc_parafoil.model import build_model
+    from mpc_parafoil.stiffness import warn_fast_modes
     from mpc_parafoil.vehicle import load_vehicle
 
     settings = load_settings(args.controller, args.settings)
@@ -135,6 +136,7 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
     if out.exists() and not out.is_dir():
         raise common.CodegenError(f"--out: expected a folder, got the existing file {str(out)!r}")
     model = build_model(load_vehicle(args.vehicle), "rigid6")
+    warn_fast_modes(model)
     vehicle = str(args.vehicle)
     result: dict[str, Any] = {"controller": args.controller, "vehicle": vehicle,
                               "out": str(out), "command": _command_line(args, out)}

@@ -29,7 +29,7 @@ import numpy.typing as npt
 
 from mpc_parafoil.aero import coefficients, wind_axes
 from mpc_parafoil.apparent_mass import transfer_to_point
-from mpc_parafoil.dynamics.rigid6 import apparent_mass_matrix
+from mpc_parafoil.dynamics.rigid6 import fluid_mass_matrix
 from mpc_parafoil.errors import VehicleError
 from mpc_parafoil.frames import euler_rate_matrix
 from mpc_parafoil.vehicle import Joint, Vehicle
@@ -178,7 +178,7 @@ def two_body(vehicle: Vehicle) -> TwoBody:
 
 def canopy_apparent_mass(vehicle: Vehicle, joint: Array) -> Array:
     """The ``rigid6`` apparent-mass matrix moved from the mass centre G to the joint C."""
-    return transfer_to_point(apparent_mass_matrix(vehicle), -np.asarray(joint, dtype=float))
+    return transfer_to_point(fluid_mass_matrix(vehicle), -np.asarray(joint, dtype=float))
 
 
 def relative_euler(R: Sym) -> Sym:

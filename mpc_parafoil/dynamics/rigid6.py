@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from mpc_parafoil.aero import coefficients, wind_axes
-from mpc_parafoil.apparent_mass import lissaman_brown, transfer_to_point
+from mpc_parafoil.apparent_mass import enclosed_air, lissaman_brown, transfer_to_point
 from mpc_parafoil.frames import (
     dcm_body_from_ned,
     euler_rate_matrix,
@@ -35,7 +35,7 @@ from mpc_parafoil.frames import (
 from mpc_parafoil.model import ModelOptions, make_functions, symbols
 from mpc_parafoil.vehicle import Vehicle
 
-__all__ = ["apparent_mass_matrix", "build_rigid6", "mass_matrix"]
+__all__ = ["apparent_mass_matrix", "build_rigid6", "fluid_mass_matrix", "mass_matrix"]
 
 
 def apparent_mass_matrix(vehicle: Vehicle) -> np.ndarray:
@@ -51,13 +51,27 @@ def apparent_mass_matrix(vehicle: Vehicle) -> np.ndarray:
     return transfer_to_point(np.diag([float(t) for t in terms]), np.array(vehicle.canopy.position))
 
 
+def fluid_mass_matrix(vehicle: Vehicle) -> np.ndarray:
+    """6x6 mass of the air that moves with the canopy, about the mass centre.
+
+    The Lissaman-Brown apparent mass of the surrounding air plus the air enclosed in the canopy
+    (``apparent_mass.enclosed_volume_factor``; zero by default). Both respond to the
+    air-relative acceleration and carry no weight; this is ``M_A`` of the equations above.
+    """
+    at_canopy = enclosed_air(vehicle)
+    if not at_canopy.any():
+        return apparent_mass_matrix(vehicle)
+    return apparent_mass_matrix(vehicle) + transfer_to_point(
+        at_canopy, np.array(vehicle.canopy.position))
+
+
 def mass_matrix(vehicle: Vehicle) -> np.ndarray:
     """Generalized 6x6 mass matrix ``M_RB + M_A`` about the mass centre."""
     m = vehicle.mass.mass
     m_rb = np.block(
         [[m * np.eye(3), np.zeros((3, 3))], [np.zeros((3, 3)), vehicle.mass.inertia_matrix]]
     )
-    return m_rb + apparent_mass_matrix(vehicle)
+    return m_rb + fluid_mass_matrix(vehicle)
 
 
 def build_rigid6(vehicle: Vehicle, options: ModelOptions) -> tuple[ca.Function, ca.Function]:
@@ -74,7 +88,7 @@ def build_rigid6(vehicle: Vehicle, options: ModelOptions) -> tuple[ca.Function, 
     r_p = ca.DM(pay.position)
     J = ca.DM(mp.inertia_matrix)
 
-    M_a = apparent_mass_matrix(vehicle)
+    M_a = fluid_mass_matrix(vehicle)
     M_inv = ca.DM(np.linalg.inv(mass_matrix(vehicle)))
     K11, K12 = ca.DM(M_a[:3, :3]), ca.DM(M_a[:3, 3:])
     K21, K22 = ca.DM(M_a[3:, :3]), ca.DM(M_a[3:, 3:])
