@@ -5,6 +5,7 @@ Run from the repository root::
     python bench/nmpc_floor.py              # prints one JSON object on stdout
     python bench/nmpc_floor.py --quick      # fewer repetitions and sequences
     python bench/nmpc_floor.py --out result.json
+    python bench/nmpc_floor.py --vehicle warg-2006-seed-inertia   # the seed's inertia J_1
 
 The generated NMPC step (``mpc-parafoil codegen nmpc``) spends most of its time in the exact
 sensitivities of its RK4 shooting intervals. This benchmark measures the parts of that cost on
@@ -132,9 +133,9 @@ def _prediction_errors(model: Any, dt: float, N: int, sequences: int
             for n, v in errors.items()}
 
 
-def run(quick: bool, log: Any) -> dict[str, Any]:
+def run(quick: bool, log: Any, vehicle: str = "warg-2006") -> dict[str, Any]:
     """Measure, summarize."""
-    model = build_model(load_vehicle("warg-2006"), "rigid6")
+    model = build_model(load_vehicle(vehicle), "rigid6")
     base = NMPCSettings()
     dt, N = base.dt, base.horizon
     rounds, sequences = (5, 8) if quick else (30, 30)
@@ -187,7 +188,7 @@ def run(quick: bool, log: Any) -> dict[str, Any]:
         "benchmark": "mpc_parafoil NMPC: the step-time floor of exact RK4 sensitivities",
         "command": " ".join([Path(sys.executable).name, *sys.argv]),
         "date_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "config": {"vehicle": "warg-2006", "formulation": "rigid6", "dt": dt, "horizon": N,
+        "config": {"vehicle": vehicle, "formulation": "rigid6", "dt": dt, "horizon": N,
                    "default_substeps": base.n_substeps, "compile_flags": ["-O2"],
                    "rounds_of_10_calls": rounds, "sequences": sequences, "seed": SEED,
                    "reference_substeps": REFERENCE_SUBSTEPS},
@@ -207,12 +208,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions and sequences")
     parser.add_argument("--out", type=Path, help="also write the JSON to this file")
+    parser.add_argument("--vehicle", default="warg-2006", help="vehicle name or file")
     args = parser.parse_args(argv)
 
     def log(msg: str) -> None:
         print(f"[bench/nmpc_floor] {msg}", file=sys.stderr, flush=True)
 
-    result = run(args.quick, log)
+    result = run(args.quick, log, args.vehicle)
     result["quick"] = args.quick
     emit(result, args.out, indent=1)
     return 0

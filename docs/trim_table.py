@@ -11,6 +11,7 @@ ROWS = [
     ("seed-2006-verbatim", "seed6"),
     ("warg-2006", "seed6"),
     ("warg-2006", "rigid6"),
+    ("warg-2006-seed-inertia", "rigid6"),
     ("snowflake", "rigid6"),
 ]
 

@@ -79,11 +79,11 @@ class NavConfig:
     sigma0_rates, sigma0_wind, sigma0_bias : float
         Initial standard deviations, m, rad, m/s, rad/s, m/s, rad/s. The defaults assume the
         release state is known from the aircraft and the first AHRS sample; much larger initial
-        attitude, velocity or rate errors excite the 9 ms yaw mode nonlinearly and leave the
+        attitude, velocity or rate errors excite the fast roll-yaw mode nonlinearly and leave the
         filter overconfident for the first tens of seconds.
     max_substep : float
-        Longest RK4 sub-step of the prediction, s (the fastest mode of warg-2006 has a 9 ms time
-        constant, so RK4 needs steps of about 10 ms or less).
+        Longest RK4 sub-step of the prediction, s (10 ms is accurate for warg-2006, whose fastest
+        mode has a 63 ms time constant, and stable for the seed's inertia and its 9 ms yaw mode).
     buffer_s : float
         Length of the replay buffer, s (must exceed the GPS latency).
     gate_probability : float

@@ -10,9 +10,10 @@ it. Growing or neutral modes (the
 positions, the heading, a spiral divergence) do not limit the step: RK4 follows them at any
 step with its usual accuracy.
 
-For warg-2006 in ``rigid6`` the limit is set by the yaw damping, fastest at the highest
-airspeed (no symmetric brake, full asymmetric brake: 119 1/s, a step of 23.3 ms); for the
-seed's verbatim model it is below 1 ms (seed defect 4); for snowflake it is 0.28 s.
+For warg-2006 in ``rigid6`` the limit is set by the roll-yaw oscillation at the highest airspeed
+(no symmetric brake, full asymmetric brake: 16.7 1/s, a step of 0.168 s); with the seed's own
+inertia (``warg-2006-seed-inertia``) by the yaw damping there (119 1/s, 23.3 ms); for the seed's
+verbatim model it is below 1 ms (seed defect 4); for snowflake it is 0.28 s.
 """
 
 from __future__ import annotations

@@ -23,7 +23,8 @@ from mpc_parafoil.navigation import Estimate
 BASE = LinearMPCSettings(dt=0.5, horizon=6)
 X0 = np.array([0.02, 0.0, 0.0, 0.0])  # [phi, psi, p, r]
 REF = np.full(6, 0.5)  # a 0.5 rad heading change: a plan that is not all zeros
-TIGHT = {"eps_abs": 1e-12, "eps_rel": 1e-12}  # out of reach in a few iterations
+# out of reach in a few iterations (at 1e-12 OSQP stops "solved inaccurate" on warg-2006)
+TIGHT = {"eps_abs": 1e-11, "eps_rel": 1e-11}
 
 
 @pytest.fixture(scope="module")

@@ -61,9 +61,9 @@ def _in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (tmp_path / "bad_syntax.toml").write_text("name = \n", encoding="utf-8")
     (tmp_path / "no_sections.toml").write_text('name = "x"\ndescription = "y"\n',
                                                encoding="utf-8")
-    text = vehicle_path("warg-2006").read_text(encoding="utf-8")
+    text = vehicle_path("warg-2006-seed-inertia").read_text(encoding="utf-8")
     negative, n = re.subn(r"(?m)^mass = [0-9.]+", "mass = -4.0", text)
-    assert n == 1, "test setup: expected one 'mass = ' line in warg-2006.toml"
+    assert n == 1, "test setup: expected one 'mass = ' line in warg-2006-seed-inertia.toml"
     (tmp_path / "negative_mass.toml").write_text(negative, encoding="utf-8")
     (tmp_path / "a_file").write_text("not a folder\n", encoding="utf-8")
     return tmp_path
@@ -430,7 +430,8 @@ def test_polar_tables(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     text = capsys.readouterr().out
     assert text.startswith("glide polar of warg-2006 (rigid6), 2 brake settings")
     assert re.search(r"(?m)^\s+delta_a\s+turn rate\s+bank\s+radius\s+sideslip", text)
-    assert re.search(r"max turn rate 22\.5\d* deg/s, min turn radius 24\.7\d* m", text)
+    # docs/model.md, steady turns: 22.34 deg/s and 24.9 m at delta_s = 0, delta_a = 1
+    assert re.search(r"max turn rate 22\.3\d* deg/s, min turn radius 24\.8[5-9]\d* m", text)
     assert f"wrote 4 files to {out}" in text
 
 
