@@ -102,7 +102,7 @@ def test_composite_against_the_union_of_clouds() -> None:
     box = _box_cloud((0.3, 0.2, 0.15))
     arc = _arc_cloud(2.0, 0.6, 0.5)
     arc = arc - arc.mean(axis=0)  # the fabric's position is its mass centre
-    pts = np.vstack([box + [0.02, 0.0, 0.10], arc + [0.05, 0.0, -1.1]])
+    pts = np.vstack([box + np.array([0.02, 0.0, 0.10]), arc + np.array([0.05, 0.0, -1.1])])
     w = np.concatenate([np.full(len(box), 3.0 / len(box)), np.full(len(arc), 0.2 / len(arc))])
     c, J = _cloud_inertia(pts, w)
     np.testing.assert_allclose(comp.centre, c, atol=1e-12)
