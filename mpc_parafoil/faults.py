@@ -480,7 +480,9 @@ class WrongMass(_Fault):
         changes: dict[str, Any] = {
             "name": f"{vehicle.name}*mass{f:g}",
             "mass": replace(vehicle.mass, mass=vehicle.mass.mass * f,
-                            inertia=_scaled(vehicle.mass.inertia, f))}
+                            inertia=_scaled(vehicle.mass.inertia, f),
+                            components=(None if vehicle.mass.components is None
+                                        else vehicle.mass.components.scaled(f)))}
         if vehicle.joint is not None:
             changes["joint"] = replace(vehicle.joint, canopy_mass=vehicle.joint.canopy_mass * f,
                                        canopy_inertia=_scaled(vehicle.joint.canopy_inertia, f))

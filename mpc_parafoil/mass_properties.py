@@ -30,7 +30,7 @@ Formulas (``m`` the part's mass, about its own mass centre):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -189,6 +189,10 @@ class MassComponents:
     payload: PayloadBox
     canopy: CanopyFabric
     lines: LineFan
+
+    def scaled(self, factor: float) -> MassComponents:
+        """The same parts with every mass times ``factor`` (same mass centre and shapes)."""
+        return MassComponents(*(replace(p, mass=p.mass * factor) for p in self.parts()))
 
     def parts(self) -> tuple[PayloadBox | CanopyFabric | LineFan, ...]:
         """The three parts in a fixed order."""

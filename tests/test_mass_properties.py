@@ -242,3 +242,14 @@ def test_cli_prints_each_warning_as_one_line(capsys: pytest.CaptureFixture[str])
     assert err[0].startswith("mpc-parafoil: warning: vehicle warg-2006-seed-inertia: inertia")
     assert err[1].startswith("mpc-parafoil: warning: vehicle warg-2006-seed-inertia: a mode at "
                              "-114.8")
+
+
+def test_wrong_mass_fault_scales_the_parts() -> None:
+    from mpc_parafoil.faults import WrongMass
+
+    v = load_vehicle("warg-2006")
+    heavy = WrongMass(factor=1.3).vehicle(v)
+    assert heavy.mass.components is not None
+    assert heavy.mass.components.mass == pytest.approx(5.2, rel=1e-12)
+    np.testing.assert_allclose(heavy.mass.inertia_matrix, 1.3 * v.mass.inertia_matrix, rtol=1e-12)
+    np.testing.assert_allclose(heavy.mass.components.centre, v.mass.components.centre, atol=1e-12)
