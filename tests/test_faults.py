@@ -43,6 +43,7 @@ from mpc_parafoil.montecarlo.tasks import input_columns, study_tasks
 from mpc_parafoil.navigation import Estimate, ExtendedKalmanFilter, NavConfig
 from mpc_parafoil.sensors import SensorSuite
 from mpc_parafoil.trim import TrimPoint, trim
+from mpc_parafoil.vehicle import load_vehicle
 from mpc_parafoil.wind import wind_from_spec
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
@@ -106,11 +107,16 @@ def _truth_at(log: FlightLog, t: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- no fault
-def test_no_fault_flight_is_the_fault_free_one(rigid6: ParafoilModel, glide: TrimPoint,
-                                                x0: np.ndarray) -> None:
+def test_no_fault_flight_is_the_fault_free_one() -> None:
     """Scripted inputs, light turbulence, sensors and the EKF, 8 s: the numbers below were
     printed by ``fly`` as it was before fault injection existed (same machine: bit-identical;
-    the tolerance only absorbs other platforms' last bits)."""
+    the tolerance only absorbs other platforms' last bits), on warg-2006 as it was then (the
+    seed's inertia, kept as ``warg-2006-seed-inertia``)."""
+    rigid6 = build_model(load_vehicle("warg-2006-seed-inertia"), "rigid6")
+    glide = trim(rigid6, 0.5)
+    x0 = glide.x.copy()
+    x0[2] = 100.0
+
     def run(faults: Any) -> FlightLog:
         wind = wind_from_spec(speed=3.0, from_deg=270.0, turbulence="light", seed=5, dt=0.01,
                               airspeed=glide.airspeed, duration=20.0, release_altitude=100.0,
