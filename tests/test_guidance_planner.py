@@ -309,7 +309,7 @@ def test_headwind_brings_the_target_out_of_reach(envelope: GlideEnvelope) -> Non
                  r"target: expected it within reach, got 100\.0 m away with -20\.0 m",
                  id="window-above-release"),
     pytest.param([180, 5, 140], GroundTarget([0, 0, 0], final_track_deg=0.0), [0, 0, 0],
-                 r"plan: expected a pattern with turns of radius >= 37\.1 m that burns", id="gap"),
+                 r"plan: expected a pattern with turns of radius >= 37\.3 m that burns", id="gap"),
 ])
 def test_refusals(envelope: GlideEnvelope, release: list[float], target: Any,
                   wind: list[float], match: str) -> None:

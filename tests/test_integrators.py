@@ -21,11 +21,11 @@ def _rk4_final(model: ParafoilModel, dt: float) -> np.ndarray:
 
 
 def test_rk4_is_fourth_order(rigid6: ParafoilModel) -> None:
-    """Error ratio near 2^4 = 16 when dt halves (the fastest mode, ~9 ms, needs dt < 3 ms to be
-    in the asymptotic range)."""
+    """Error ratio near 2^4 = 16 when dt halves (the fastest mode, 63 ms, needs dt <= 20 ms to
+    be in the asymptotic range; 10 ms and below, with CVODES at 1e-13, before round-off)."""
     ref = np.asarray(reference_integrator(rigid6, T, rtol=1e-13, atol=1e-13)(
         x0=X0, p=np.concatenate([U, [0, 0, 0]]))["xf"]).ravel()
-    errors = [np.max(np.abs(_rk4_final(rigid6, dt) - ref)) for dt in (0.005, 0.0025, 0.00125)]
+    errors = [np.max(np.abs(_rk4_final(rigid6, dt) - ref)) for dt in (0.02, 0.01, 0.005)]
     ratios = [errors[0] / errors[1], errors[1] / errors[2]]
     for r in ratios:
         assert 14.0 < r < 19.0, f"error ratios {ratios} for dt halving, errors {errors}"
@@ -40,7 +40,7 @@ def test_rk4_substeps_equal_smaller_steps(rigid6: ParafoilModel) -> None:
 def test_simulator_rk4_matches_cvodes_reference(rigid6: ParafoilModel) -> None:
     fixed = simulate(rigid6, X0, tuple(U), t_final=20.0, dt=0.01)
     ref = simulate(rigid6, X0, tuple(U), t_final=20.0, dt=0.01, method="cvodes")
-    # the input step excites the ~9 ms roll-yaw mode; its transient dominates the difference
+    # the input step excites the 63 ms roll-yaw mode; its transient dominates the difference
     np.testing.assert_allclose(fixed.x, ref.x, atol=5e-4, err_msg="RK4 at 10 ms vs CVODES")
 
 

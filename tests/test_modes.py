@@ -14,11 +14,21 @@ from mpc_parafoil.modes import linear_report, modal_analysis
 from mpc_parafoil.vehicle import load_vehicle
 
 
-def test_warg_glide_modes_are_named(rigid6: ParafoilModel) -> None:
+@pytest.mark.parametrize(
+    ("vehicle", "named"),
+    [
+        # docs/model.md, "Inertia from components": the two modal tables side by side
+        ("warg-2006", ("heading integrator", "phugoid", "roll pendulum", "pitch pendulum",
+                       "spiral", "sideslip")),
+        ("warg-2006-seed-inertia", ("heading integrator", "phugoid", "roll pendulum",
+                                    "pitch pendulum", "roll subsidence", "yaw damping")),
+    ],
+)
+def test_warg_glide_modes_are_named(vehicle: str, named: tuple[str, ...]) -> None:
+    rigid6 = build_model(load_vehicle(vehicle), "rigid6")
     modes = modal_analysis(linearize(rigid6, trim(rigid6, 0.0), "body"))
     names = [m.name for m in modes]
-    for expected in ("heading integrator", "phugoid", "roll pendulum", "pitch pendulum",
-                     "roll subsidence", "yaw damping"):
+    for expected in named:
         assert expected in names, names
     assert len(set(names)) == len(names)
     heading = modes[names.index("heading integrator")]

@@ -137,7 +137,11 @@ def test_gps_dropout_dead_reckons_with_growing_covariance(rigid6: ParafoilModel)
     err_n = np.array([f[2][0].x[0] - f[1][0] for f in flight])
     blind = (t > 6.6) & (t < 14.5)  # GPS valid before 6 s arrives until 6.5 s
     grow = np.diff(sig_n[blind])
-    assert np.mean(grow > 0) > 0.95, "position sigma must grow without GPS"
+    # attitude and barometer updates may take a little off between samples, never over 0.5 s
+    assert np.mean(grow > 0) > 0.9, "position sigma must grow without GPS"
+    t_b, s_b = t[blind], sig_n[blind]
+    half = [s_b[t_b <= t0].max() for t0 in np.arange(7.0, 14.5, 0.5)]
+    assert np.all(np.diff(half) > 0), "position sigma must grow without GPS, over 0.5 s"
     assert sig_n[blind][-1] > 2.0 * sig_n[blind][0]
     assert sig_n[t > 19.0].max() < 0.5 * sig_n[blind].max(), "and shrink again after"
     assert np.all(np.abs(err_n) < 4.0 * sig_n), "errors stay inside 4 sigma"
