@@ -34,7 +34,8 @@ VEHICLES = ["warg-2006", "snowflake"]
 TRIM_TOL = {"airspeed_rel": 0.01, "alpha_deg": 0.25, "glide_rel": 0.02, "sink_rel": 0.02}
 # a stiff joint: 3000 N m/rad in roll and pitch, 300 in yaw (the payload's yaw inertia of
 # warg-2006 is 0.007 kg m^2; stiffer needs a smaller RK4 step)
-STIFF = {"stiffness": (3000.0, 3000.0, 300.0), "damping": (30.0, 30.0, 2.0)}
+# damping light enough that the joint modes of the 3.78 kg payload box stay inside RK4 at 5 ms
+STIFF = {"stiffness": (3000.0, 3000.0, 300.0), "damping": (10.0, 10.0, 2.0)}
 STIFF_TOL = {"position": 1e-3, "angle": 1e-3, "velocity": 1e-2, "rate": 3e-2}
 
 

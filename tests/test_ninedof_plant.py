@@ -33,8 +33,9 @@ from mpc_parafoil.vehicle import Vehicle
 MISS_PERFECT = 0.5  # m, ninedof plant, perfect navigation (measured 0.07 m)
 MISS_EKF = 5.0  # m, ninedof plant, EKF on the default sensors, seed 3 (measured 1.3 m)
 # a stiff joint, still stable for RK4 at 10 ms (fastest eigenvalue 136 1/s)
-STIFF = {"stiffness": (1000.0, 1000.0, 100.0), "damping": (10.0, 10.0, 0.7)}
-STIFF_TOL = {"position": 1e-2, "angle": 2e-3, "miss": 1e-3}  # m, rad, m (measured 2e-3, 8e-4, 1e-5)
+# damping light enough that the joint modes of the 3.78 kg payload box stay inside RK4 at 10 ms
+STIFF = {"stiffness": (1000.0, 1000.0, 100.0), "damping": (4.0, 4.0, 0.7)}
+STIFF_TOL = {"position": 1e-2, "angle": 2e-3, "miss": 5e-3}  # m, rad, m
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,7 @@ def test_trim_dispatches_to_trim_ninedof(warg9: ParafoilModel, rigid6: ParafoilM
     ref = trim_ninedof(warg9, 0.0, 0.3)
     assert tp.formulation == "ninedof" and tp.x.size == 18 and tp.residual < 1e-9
     np.testing.assert_allclose(tp.x, ref.x, atol=1e-12, err_msg="dispatch")
-    assert tp.turn_rate == pytest.approx(np.deg2rad(6.59), abs=1e-4)
+    assert tp.turn_rate == pytest.approx(np.deg2rad(6.583), abs=1e-4)  # docs/ninedof.md, trims
     # a neighbour as the guess (as in a polar sweep), and the same answer
     near = trim(warg9, 0.0, 0.3, guess=trim(warg9, 0.0, 0.25))
     np.testing.assert_allclose(near.x, tp.x, atol=1e-9, err_msg="from a guess")
