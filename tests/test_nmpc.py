@@ -14,9 +14,10 @@ from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC, stable_substeps
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.integrators import rk4_step
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import ParafoilModel, build_model
 from mpc_parafoil.stiffness import StepLimit, rk4_growth
 from mpc_parafoil.trim import TrimPoint, trim
+from mpc_parafoil.vehicle import load_vehicle
 
 N, DT = 10, 0.25
 KKT_TOL = 1e-6  # both residuals of every solve reported SOLVED
@@ -277,13 +278,20 @@ def test_substeps_follow_the_model_stability_limit() -> None:
 
 
 def test_unstable_substeps_refused_for_the_model(rigid6: ParafoilModel) -> None:
-    """10 sub-steps of 25 ms pass the settings but not warg-2006's yaw mode (119 1/s in the
-    tightest turn without symmetric brake: |R(h lambda)| = 1.34 > 1)."""
+    """10 sub-steps of 25 ms pass the settings but not the seed-inertia warg-2006's yaw mode
+    (119 1/s in the tightest turn without symmetric brake: |R(h lambda)| = 1.34 > 1); the
+    component inertia's roll-yaw mode (16.7 1/s) refuses only a single 0.25 s step."""
+    stiff = build_model(load_vehicle("warg-2006-seed-inertia"), "rigid6")
     with pytest.raises(SolverError, match=r"expected dt / substeps <= 0\.02333 s \(RK4 stability "
-                       r"of the fastest mode of warg-2006, 119\.4 1/s at delta_s = 0, "
-                       r"delta_a = 1\), got 0\.025 s"):
-        NonlinearMPC(rigid6, NMPCSettings(substeps=10, compile=False))
-    c = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, compile=False))
+                       r"of the fastest mode of warg-2006-seed-inertia, 119\.4 1/s at "
+                       r"delta_s = 0, delta_a = 1\), got 0\.025 s"):
+        NonlinearMPC(stiff, NMPCSettings(substeps=10, compile=False))
+    with pytest.raises(SolverError, match=r"expected dt / substeps <= 0\.168\d* s .* of "
+                       r"warg-2006, 16\.7\d* 1/s at delta_s = 0, delta_a = 1\), got 0\.25 s; "
+                       r"use substeps >= 2"):
+        NonlinearMPC(rigid6, NMPCSettings(substeps=1, compile=False))
+    assert NonlinearMPC(rigid6, NMPCSettings(substeps=2, compile=False)).substeps == 2
+    c = NonlinearMPC(stiff, NMPCSettings(dt=DT, horizon=N, compile=False))
     assert c.substeps == NMPCSettings().n_substeps == 13
     assert c.step_limit.step == pytest.approx(0.02333, rel=1e-3)
     assert rk4_growth(0.025 * c.step_limit.eigenvalue) == pytest.approx(1.343, abs=1e-3)

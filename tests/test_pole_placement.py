@@ -2,7 +2,7 @@
 design errors and settings validation.
 
 Tolerances: closed-loop eigenvalues within 1e-6 * max(1, |p|) of the requested poles; the
-nonlinear closed loops (rigid6 on warg-2006, RK4 at 0.01 s, the law held over its 0.05 s) within
+nonlinear closed loops (rigid6 on warg-2006-seed-inertia, RK4 at 0.01 s, the law held over its 0.05 s) within
 1e-3 rad of the references after the transient (t > 25 s of 40 s).
 """
 
@@ -16,7 +16,7 @@ import pytest
 import scipy.signal
 from numpy.testing import assert_allclose, assert_array_equal
 
-from mpc_parafoil import SolverError, glide_polar, linearize, trim
+from mpc_parafoil import SolverError, build_model, glide_polar, linearize, load_vehicle, trim
 from mpc_parafoil.control.base import Fallback, SolveStatus
 from mpc_parafoil.control.pole_placement import (
     LAT,
@@ -39,8 +39,31 @@ T_END, T_SETTLED = 40.0, 25.0
 
 
 @pytest.fixture(scope="module")
+def rigid6():
+    """warg-2006 with the seed's inertia: its separate real yaw and roll poles (-88.8, -18.8 at
+    the design brake) are what the placement rules and the design errors below exercise; the
+    default vehicle's own poles are checked in ``test_default_vehicle_keeps_its_lateral_pairs``."""
+    return build_model(load_vehicle("warg-2006-seed-inertia"), "rigid6")
+
+
+@pytest.fixture(scope="module")
 def controller(rigid6) -> PolePlacement:
     return PolePlacement(rigid6)
+
+
+def test_default_vehicle_keeps_its_lateral_pairs() -> None:
+    """docs/controllers.md, default poles: on warg-2006 the roll-yaw and sideslip-spiral pairs
+    are fast and damped enough to keep; the pitch pendulum (damping 0.48) and the phugoid get
+    damping 0.8 at their own frequency; heading and the two integrators are placed."""
+    ctrl = PolePlacement(build_model(load_vehicle("warg-2006"), "rigid6"))
+    poles = np.array(ctrl.poles)
+    open_loop = np.linalg.eigvals(ctrl.linear.A)
+    kept = [lam for lam in open_loop if np.min(np.abs(poles - lam)) < 1e-9]
+    assert len(kept) == 4 and all(abs(lam.imag) > 0 for lam in kept), kept
+    pitch = open_loop[np.argmin(np.abs(open_loop - (-6.15 + 10.65j)))]
+    raised = poles[np.argmin(np.abs(poles - pitch))]
+    assert abs(raised) == pytest.approx(abs(pitch), rel=1e-9)
+    assert -raised.real / abs(raised) == pytest.approx(0.8, abs=1e-9)
 
 
 @pytest.fixture(scope="module")
