@@ -2,8 +2,8 @@
 design errors and settings validation.
 
 Tolerances: closed-loop eigenvalues within 1e-6 * max(1, |p|) of the requested poles; the
-nonlinear closed loops (rigid6 on warg-2006-seed-inertia, RK4 at 0.01 s, the law held over its 0.05 s) within
-1e-3 rad of the references after the transient (t > 25 s of 40 s).
+nonlinear closed loops (rigid6 on warg-2006-seed-inertia, RK4 at 0.01 s, the law held over its
+0.05 s) within 1e-3 rad of the references after the transient (t > 25 s of 40 s).
 """
 
 from __future__ import annotations
