@@ -1,11 +1,23 @@
-"""Private: argparse ``type`` converters shared by the command-line modules."""
+"""Private: argparse ``type`` converters and constants shared by the command-line modules.
+
+Light on purpose (standard library only): the parser is built from it before any command
+runs, so ``--help``, ``--version`` and refused arguments need no numerical import.
+"""
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
 
-__all__ = ["count"]
+__all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_OK", "PROG", "SEED_VEHICLE", "count"]
+
+PROG = "mpc-parafoil"
+EXIT_OK = 0
+EXIT_ERROR = 2
+EXIT_BROKEN_PIPE = 1
+
+SEED_VEHICLE = "seed-2006-verbatim"
+"""Vehicle flown by ``seed6`` in ``simulate --compare``."""
 
 
 def count(what: str, low: int) -> Callable[[str], int]:

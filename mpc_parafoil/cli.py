@@ -47,28 +47,26 @@ from typing import NoReturn
 
 import numpy as np
 
-from mpc_parafoil import __version__, commands
-from mpc_parafoil._argtypes import count
-from mpc_parafoil.codegen import command as codegen_command
-from mpc_parafoil.commands import (
+from mpc_parafoil import __version__
+from mpc_parafoil._argtypes import (
     EXIT_BROKEN_PIPE,
     EXIT_ERROR,
     EXIT_OK,
     PROG,
     SEED_VEHICLE,
+    count,
 )
+from mpc_parafoil.codegen import command as codegen_command
 from mpc_parafoil.errors import MpcParafoilError
-from mpc_parafoil.guidance.planner import (
-    GroundTarget,
-    PlannerSettings,
-    Target,
-    WindowTarget,
-)
-from mpc_parafoil.model import FORMULATIONS
+from mpc_parafoil.guidance.targets import GroundTarget, Target, WindowTarget
 from mpc_parafoil.montecarlo import command as study_command
 from mpc_parafoil.vehicle import DEFAULT_VEHICLE
 
 __all__ = ["EXIT_ERROR", "EXIT_OK", "PROG", "build_parser", "main"]
+
+FORMULATIONS = ("rigid6", "seed6", "ninedof")
+"""The choices of ``--formulation``: :data:`mpc_parafoil.model.FORMULATIONS`, spelled here so
+that the parser is built without CasADi (a test holds the two equal)."""
 
 
 class _UsageError(Exception):
@@ -164,6 +162,20 @@ _target.__name__ = "target"
 
 
 # ---------------------------------------------------------------------------- parser
+def _command(name: str) -> Callable[[argparse.Namespace, list[str]], int]:
+    """The handler ``mpc_parafoil.commands.<name>``, imported only when the command runs, so
+    that ``--help``, ``--version`` and refused arguments need neither plots nor solvers."""
+
+    def handler(args: argparse.Namespace, argv: list[str]) -> int:
+        from mpc_parafoil import commands
+
+        code: int = getattr(commands, name)(args, argv)
+        return code
+
+    handler.__name__ = name
+    return handler
+
+
 def _add_model_arguments(parser: argparse.ArgumentParser, *, inputs: bool = True) -> None:
     parser.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME_OR_PATH",
                         help=f"built-in vehicle name or path to a vehicle TOML file "
@@ -242,12 +254,12 @@ def build_parser() -> argparse.ArgumentParser:
                           "overlay figures")
     sim.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR",
                      help="output folder (default results/simulate)")
-    sim.set_defaults(handler=commands.cmd_simulate)
+    sim.set_defaults(handler=_command("cmd_simulate"))
 
     trm = sub.add_parser("trim", help="steady glide or steady turn",
                          description="Steady glide (delta_a = 0) or steady turn in still air.")
     _add_model_arguments(trm)
-    trm.set_defaults(handler=commands.cmd_trim)
+    trm.set_defaults(handler=_command("cmd_trim"))
 
     pol = sub.add_parser("polar", help="glide polar and steady-turn envelope; writes tables "
                                        "and figures",
@@ -266,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="symmetric brake held in the turns, in [0, 1] (default 0)")
     pol.add_argument("--out", type=Path, default=Path("results/polar"), metavar="DIR",
                      help="output folder (default results/polar)")
-    pol.set_defaults(handler=commands.cmd_polar)
+    pol.set_defaults(handler=_command("cmd_polar"))
 
     lin = sub.add_parser("linearize", help="linear model and modes about a trim point",
                          description="Exact linearization about the steady glide or turn at "
@@ -280,7 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--dt", type=_number("sample time in s", positive=True), default=None,
                      metavar="S", help="also give the zero-order-hold discretization Ad, Bd "
                                        "at this sample time, s")
-    lin.set_defaults(handler=commands.cmd_linearize)
+    lin.set_defaults(handler=_command("cmd_linearize"))
 
     pln = sub.add_parser("plan", help="path from a release point to a window or a ground "
                                       "target; writes plan.json and figures",
@@ -303,18 +315,17 @@ def build_parser() -> argparse.ArgumentParser:
                      default=270.0, metavar="DEG",
                      help="direction the wind blows from, deg clockwise from north (default "
                           "270, a west wind)")
-    defaults = PlannerSettings()
-    pln.add_argument("--margin", type=_number("glide margin", 0.0, 0.49),
-                     default=defaults.margin, metavar="M",
-                     help=f"fraction by which each segment's glide range is shrunk at both "
-                          f"ends (default {defaults.margin:g})")
+    pln.add_argument("--margin", type=_number("glide margin", 0.0, 0.49), default=None,
+                     metavar="M",
+                     help="fraction by which each segment's glide range is shrunk at both "
+                          "ends (default: the planner's, PlannerSettings.margin)")
     pln.add_argument("--final-length", type=_number("final length in m", positive=True),
-                     default=defaults.final_length, metavar="M",
-                     help=f"length of the straight final approach, m (default "
-                          f"{defaults.final_length:g})")
+                     default=None, metavar="M",
+                     help="length of the straight final approach, m (default: the "
+                          "planner's, PlannerSettings.final_length)")
     pln.add_argument("--out", type=Path, default=Path("results/plan"), metavar="DIR",
                      help="output folder (default results/plan)")
-    pln.set_defaults(handler=commands.cmd_plan)
+    pln.set_defaults(handler=_command("cmd_plan"))
 
     drp = sub.add_parser("drop", help="guided drop through a window (or onto a ground point) "
                                       "with the linear MPC, pole placement and/or the NMPC",
@@ -354,13 +365,13 @@ def build_parser() -> argparse.ArgumentParser:
     drp.add_argument("--json", action="store_true", help="print one JSON object")
     drp.add_argument("--out", type=Path, default=Path("results/drop"), metavar="DIR",
                      help="output folder (default results/drop)")
-    drp.set_defaults(handler=commands.cmd_drop)
+    drp.set_defaults(handler=_command("cmd_drop"))
 
     veh = sub.add_parser("vehicles", help="list the built-in vehicles",
                          description="List the built-in vehicles with their descriptions.")
     veh.add_argument("--json", action="store_true", help="print a JSON object name -> "
                                                          "description")
-    veh.set_defaults(handler=commands.cmd_vehicles)
+    veh.set_defaults(handler=_command("cmd_vehicles"))
 
     codegen_command.add_parser(sub)
     study_command.add_parser(sub)

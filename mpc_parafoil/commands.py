@@ -16,6 +16,7 @@ from typing import Any, Literal, cast
 
 import numpy as np
 
+from mpc_parafoil._argtypes import EXIT_OK, PROG, SEED_VEHICLE
 from mpc_parafoil.errors import TrimError
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.planner import (
@@ -50,13 +51,6 @@ __all__ = [
     "cmd_vehicles",
 ]
 
-PROG = "mpc-parafoil"
-EXIT_OK = 0
-EXIT_ERROR = 2
-EXIT_BROKEN_PIPE = 1
-
-SEED_VEHICLE = "seed-2006-verbatim"
-"""Vehicle flown by ``seed6`` in ``simulate --compare``."""
 
 _TRIM_UNITS: dict[str, str] = {
     "airspeed": "m/s", "alpha_deg": "deg", "beta_deg": "deg", "theta_deg": "deg",
@@ -339,7 +333,8 @@ def cmd_plan(args: argparse.Namespace, argv: Sequence[str]) -> int:
     model = _model(args.vehicle, args.formulation, args.munk)
     envelope = GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
     wind = ConstantWind(args.wind_speed, args.wind_from).at(0.0, args.release)
-    settings = PlannerSettings(margin=args.margin, final_length=args.final_length)
+    given = {"margin": args.margin, "final_length": args.final_length}
+    settings = PlannerSettings(**{k: v for k, v in given.items() if v is not None})
     result = plan(args.release, math.radians(args.heading), args.target, envelope, wind,
                   settings)
     out = _out_folder(args.out)

@@ -24,7 +24,6 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from mpc_parafoil.errors import ModelError
 from mpc_parafoil.model import STATE_NAMES, ParafoilModel
@@ -213,6 +212,8 @@ def discretize(lin: LinearModel, dt: float) -> LinearModel:
     big[:n, :n] = lin.A
     big[:n, n : n + m] = lin.B
     big[:n, n + m :] = lin.E
+    import scipy.linalg  # deferred: keeps the package import (and the CLI's --help) fast
+
     ex = scipy.linalg.expm(big * dt)
     return replace(lin, A=ex[:n, :n], B=ex[:n, n : n + m], E=ex[:n, n + m :], dt=float(dt))
 

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 
 from mpc_parafoil.errors import ModelError
 from mpc_parafoil.linearize import LinearModel
@@ -125,6 +124,8 @@ def modal_analysis(lin: LinearModel) -> list[Mode]:
     """
     if lin.dt is not None:
         raise ModelError("modal_analysis: expected a continuous-time model, got a discrete one")
+    import scipy.linalg  # deferred: keeps the package import (and the CLI's --help) fast
+
     lam, left, right = scipy.linalg.eig(lin.A, left=True, right=True)
     # states that only integrators depend on (positions, then heading) are pure integrators:
     # one zero eigenvalue each, named by the state (their eigenspace is degenerate, so

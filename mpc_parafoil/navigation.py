@@ -28,7 +28,6 @@ from typing import Any, Protocol
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
-import scipy.stats
 
 from mpc_parafoil._checks import is_finite, short_repr
 from mpc_parafoil.errors import SensorError
@@ -293,6 +292,8 @@ class ExtendedKalmanFilter:
         self._build()
         s0 = np.concatenate([x0_, w0, np.zeros(3)])
         self._Q = self.config.process_noise()
+        import scipy.stats  # deferred: 0.5 s of import, needed only by a running filter
+
         self._gate = {n: float(scipy.stats.chi2.ppf(self.config.gate_probability, df=n))
                       for n in range(1, 4)}
         self._history: deque[_Record] = deque(

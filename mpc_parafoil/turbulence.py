@@ -18,7 +18,6 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
-from scipy.special import gammainc
 
 from mpc_parafoil._wind_common import _DIRECTION, _SPEED, _downwind, _set, _time, _validate
 from mpc_parafoil.errors import WindError
@@ -92,6 +91,8 @@ def _second_order(delta: Array) -> tuple[Array, Array, Array, Array]:
     (``P`` the regularized lower incomplete gamma function, accurate for small arguments).
     Returns ``(a, l11, l21, l22)``, ``a = exp(-delta)`` and the Cholesky factor of ``Qd``.
     """
+    from scipy.special import gammainc  # deferred: keeps the package import fast
+
     q11 = 0.5 * gammainc(1.0, 2.0 * delta)
     q12 = 0.25 * gammainc(2.0, 2.0 * delta)
     q22 = 0.25 * gammainc(3.0, 2.0 * delta)

@@ -8,6 +8,16 @@ loop, :mod:`~mpc_parafoil.codegen.command` is the ``mpc-parafoil codegen`` subco
 ``docs/codegen.md``.
 """
 
-from mpc_parafoil.codegen.common import CodegenError, GeneratedLibrary
+from typing import TYPE_CHECKING
+
+from mpc_parafoil._lazy import exports
+
+if TYPE_CHECKING:
+    from mpc_parafoil.codegen.common import CodegenError, GeneratedLibrary
 
 __all__ = ["CodegenError", "GeneratedLibrary"]
+
+__getattr__ = exports(__name__, {
+    "CodegenError": "mpc_parafoil.codegen.common",
+    "GeneratedLibrary": "mpc_parafoil.codegen.common",
+})

@@ -10,7 +10,19 @@ DIR``); from Python::
 
 from __future__ import annotations
 
-from mpc_parafoil.montecarlo.runner import StudyResult, run_study
-from mpc_parafoil.montecarlo.schema import Study, load_study
+from typing import TYPE_CHECKING
+
+from mpc_parafoil._lazy import exports
+
+if TYPE_CHECKING:
+    from mpc_parafoil.montecarlo.runner import StudyResult, run_study
+    from mpc_parafoil.montecarlo.schema import Study, load_study
 
 __all__ = ["Study", "StudyResult", "load_study", "run_study"]
+
+__getattr__ = exports(__name__, {
+    "StudyResult": "mpc_parafoil.montecarlo.runner",
+    "run_study": "mpc_parafoil.montecarlo.runner",
+    "Study": "mpc_parafoil.montecarlo.schema",
+    "load_study": "mpc_parafoil.montecarlo.schema",
+})
