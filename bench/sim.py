@@ -36,10 +36,12 @@ from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle
 from mpc_parafoil.jit import CompileError, find_compiler
-from mpc_parafoil.simulate import Simulator, release_state, simulate_batch
+from mpc_parafoil.simulate import Simulator, release_state, simulate, simulate_batch
 
 TARGET_RTF_RIGID6 = 5000.0  # one rigid6 trajectory, compiled, x real time
 TARGET_OVER_NUMPY = 100.0  # rigid6 compiled RTF / numpy seed6 baseline RTF
+TARGET_RTF_ONE_SHOT = 5000.0  # one-shot simulate(..., compile=True) of a 60 s flight, x real time
+ONE_SHOT_S = 60.0  # s, flight of the one-shot case
 
 
 @dataclass(frozen=True)
@@ -163,8 +165,17 @@ def run(cfg: Config, log: Callable[[str], None]) -> dict[str, Any]:
             raise RuntimeError("bench: expected a finite numpy trajectory")
         return n_numpy * cfg.dt
 
+    def one_shot() -> float:
+        traj = simulate(r6, x0, RIGID6_CONTROLS, WIND, ONE_SHOT_S, cfg.dt,
+                        stop_altitude=None, compile=True)
+        if traj.status != "completed":
+            raise RuntimeError(f"bench: expected a completed flight, got {traj.status}")
+        return float(traj.t[-1] - traj.t[0])
+
     cases: dict[str, Callable[[], float]] = {
         "rigid6_compiled": single(sim_r6, RIGID6_CONTROLS, cfg.t_single),
+        "rigid6_one_shot_60s": one_shot,
+        "rigid6_reused_60s": single(sim_r6, RIGID6_CONTROLS, ONE_SHOT_S),
         "rigid6_vm": single(vm_r6, RIGID6_CONTROLS, cfg.t_vm),
         "seed6_compiled": single(sim_s6, SEED6_CONTROLS, cfg.t_single),
         "seed6_vm": single(vm_s6, SEED6_CONTROLS, cfg.t_vm),
@@ -213,6 +224,11 @@ def run(cfg: Config, log: Callable[[str], None]) -> dict[str, Any]:
             "measured": rtf["rigid6_compiled"],
             "met": rtf["rigid6_compiled"] >= TARGET_RTF_RIGID6,
         },
+        "rigid6_one_shot_60s_rtf": {
+            "target": TARGET_RTF_ONE_SHOT,
+            "measured": rtf["rigid6_one_shot_60s"],
+            "met": rtf["rigid6_one_shot_60s"] >= TARGET_RTF_ONE_SHOT,
+        },
         "rigid6_compiled_over_numpy": {
             "target": TARGET_OVER_NUMPY,
             "measured": ratios["rigid6_compiled_over_numpy"],
@@ -237,6 +253,11 @@ def run(cfg: Config, log: Callable[[str], None]) -> dict[str, Any]:
         "cases": {
             "rigid6_compiled": f"warg-2006 rigid6, one {cfg.t_single:g} s flight, dt={cfg.dt}, "
                                "Simulator(compile=True).run (incl. air data, Trajectory)",
+            "rigid6_one_shot_60s": f"same model, one {ONE_SHOT_S:g} s flight, "
+                                   "simulate(..., compile=True) called anew each time "
+                                   f"(target >= {TARGET_RTF_ONE_SHOT:g} x real time)",
+            "rigid6_reused_60s": f"the same {ONE_SHOT_S:g} s flight through the reused "
+                                 "Simulator(compile=True)",
             "rigid6_vm": f"same model, {cfg.t_vm:g} s, Simulator(compile=False): CasADi VM",
             "seed6_compiled": f"seed-2006-verbatim seed6, one {cfg.t_single:g} s flight, "
                               "compile=True",

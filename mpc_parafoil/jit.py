@@ -3,7 +3,10 @@
 ``compiled(f)`` writes ``f`` (and its dependencies) as C with ``Function.generate``, builds a
 shared library with ``cc -O2 -shared -fPIC`` into a cache folder keyed by the hash of the C
 source, and loads it with ``casadi.external``. A second call with the same function finds the
-library and loads it without compiling. Without a working C compiler :class:`CompileError` is
+library and loads it without compiling. A compile expected to take more than about a second
+(judged by the size of the C source) is announced by one line on standard error; concurrent
+processes compiling the same source take turns on a file lock, so the source is compiled once
+and the others load the library. Without a working C compiler :class:`CompileError` is
 raised; callers that treat compilation as an optimisation catch it and keep the interpreted
 function.
 
@@ -16,15 +19,18 @@ on its hot paths; its numbers are those of ``compiled(f)``, bit for bit (same li
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import hashlib
 import os
 import platform
 import shutil
 import subprocess
+import sys
 import tempfile
 import threading
 from collections.abc import Sequence
 from pathlib import Path
+from typing import IO
 
 import casadi as ca
 import numpy as np
@@ -48,11 +54,28 @@ class CompileError(MpcParafoilError, RuntimeError):
 
 
 def cache_dir() -> Path:
-    """Folder for compiled libraries: ``$MPC_PARAFOIL_CACHE`` or ``~/.cache/mpc_parafoil``."""
+    """Folder for compiled libraries (created if missing).
+
+    ``$MPC_PARAFOIL_CACHE`` if set, else ``$XDG_CACHE_HOME/mpc_parafoil`` if ``XDG_CACHE_HOME``
+    is set (an absolute path, as the XDG base-directory specification requires), else
+    ``~/.cache/mpc_parafoil``.
+    """
     root = os.environ.get("MPC_PARAFOIL_CACHE")
-    path = Path(root) if root else Path.home() / ".cache" / "mpc_parafoil"
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    if root:
+        path = Path(root)
+    elif xdg and Path(xdg).is_absolute():
+        path = Path(xdg) / "mpc_parafoil"
+    else:
+        path = Path.home() / ".cache" / "mpc_parafoil"
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+NOTICE_SOURCE_BYTES = 100_000
+"""C source size from which a compile is announced on standard error: gcc builds generated
+CasADi code at roughly 70-400 kB of source per second (``-O1`` to ``-O0`` on one core of the
+development machine), so from here on a compile takes about a second or more."""
 
 
 def find_compiler() -> str:
@@ -81,13 +104,16 @@ def _host_tag() -> str:
     return "\n".join(dict.fromkeys(keep)) or f"{platform.machine()} {platform.processor()}"
 
 
-def library(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> Path:
+def library(f: ca.Function, flags: tuple[str, ...] = ("-O2",), *, what: str | None = None) -> Path:
     """Path of the shared library of ``f``, compiling it only if the cache does not hold it.
 
     The cache key is the SHA-256 of the generated C source, the flags and the compiler name (and,
     with ``-march=native``, the CPU's identity), so the same Function (in any process) maps to the
-    same file. Compilation writes to
-    process-unique temporary names and renames atomically, so concurrent processes are safe.
+    same file. The compile holds an exclusive lock on ``<entry>.lock`` (``fcntl.flock``): a second
+    process wanting the same library waits, then loads the first one's. Compilation writes to
+    process-unique temporary names and renames atomically, so readers never see a partial file.
+    A source of :data:`NOTICE_SOURCE_BYTES` or more is announced by one line on standard error
+    before it compiles (``what`` names it there; default the Function's name).
 
     Raises
     ------
@@ -107,10 +133,38 @@ def library(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> Path:
     lib = folder / f"{f.name()}_{key}.so"
     if lib.exists():
         return lib
-    src = folder / f"{f.name()}_{key}.c"
+    with open(folder / f"{f.name()}_{key}.lock", "a") as lock:
+        if not _try_lock(lock):
+            _notice(f"waiting for another process compiling {what or f.name()} "
+                    f"(cached in {folder})")
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        if lib.exists():  # built by the process that held the lock
+            return lib
+        if len(source) >= NOTICE_SOURCE_BYTES:
+            _notice(f"compiling {what or f.name()} (first run only, cached in {folder})")
+        _build(cc, flags, source, folder / f"{f.name()}_{key}", lib)
+    return lib
+
+
+def _try_lock(lock: IO[str]) -> bool:
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    return True
+
+
+def _notice(message: str) -> None:
+    """One line on standard error (the command line's prefix), flushed at once."""
+    print(f"mpc-parafoil: {message}", file=sys.stderr, flush=True)
+
+
+def _build(cc: str, flags: tuple[str, ...], source: str, stem: Path, lib: Path) -> None:
+    """Compile ``source`` into ``lib`` through process-unique temporary files."""
+    src = stem.with_name(stem.name + ".c")
     tag = f"{os.getpid()}.{threading.get_ident()}"
-    tmp_src = folder / f"{f.name()}_{key}.{tag}.tmp.c"
-    tmp_lib = folder / f"{f.name()}_{key}.{tag}.tmp.so"
+    tmp_src = stem.with_name(f"{stem.name}.{tag}.tmp.c")
+    tmp_lib = stem.with_name(f"{stem.name}.{tag}.tmp.so")
     tmp_src.write_text(source)
     cmd = [cc, *flags, "-shared", "-fPIC", str(tmp_src), "-o", str(tmp_lib), "-lm"]
     try:
@@ -128,21 +182,23 @@ def library(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> Path:
     finally:
         for leftover in (tmp_src, tmp_lib):
             leftover.unlink(missing_ok=True)
-    return lib
 
 
-def compiled(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> ca.Function:
-    """Return a natively compiled equivalent of ``f`` (same name, ports and numbers).
+def compiled(f: ca.Function, flags: tuple[str, ...] = ("-O2",), *,
+             what: str | None = None) -> ca.Function:
+    """Return a natively compiled equivalent of ``f`` (same name, ports and numbers); ``what``
+    names it in the notice of a long compile (see :func:`library`).
 
     Raises
     ------
     CompileError
         If no compiler is found or compilation fails.
     """
-    return ca.external(f.name(), str(library(f, flags)))
+    return ca.external(f.name(), str(library(f, flags, what=what)))
 
 
-def native(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> NativeFunction:
+def native(f: ca.Function, flags: tuple[str, ...] = ("-O2",), *,
+           what: str | None = None) -> NativeFunction:
     """Compile ``f`` like :func:`compiled` and wrap the library for in-place calls on numpy arrays.
 
     Raises
@@ -151,7 +207,7 @@ def native(f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> NativeFunction:
         If compilation fails, or the library cannot be called through ctypes (a sparse port,
         an unexpected integer or real type).
     """
-    return NativeFunction(f, library(f, flags))
+    return NativeFunction(f, library(f, flags, what=what))
 
 
 class _Workspace:

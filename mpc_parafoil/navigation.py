@@ -215,21 +215,40 @@ class PerfectNavigation:
                         covariance=np.diag(np.full(NS, 1e-12)))
 
 
+EKF_FLAGS: tuple[str, ...] = ("-O1",)
+"""Compiler flags of the EKF's prediction: ``-O1`` compiles the large generated Jacobian 1.6 x
+faster than ``-O2`` and calls it faster too (``bench/ekf_compile.py``)."""
+
+
 def _filter_functions(
     model: ParafoilModel, config: NavConfig
 ) -> tuple[ca.Function, dict[str, ca.Function]]:
     """Prediction step with its Jacobian (compiled when a C compiler is there) and the
-    measurement functions ``h(s) -> (y, H)``, the latter from the sensors' own models."""
+    measurement functions ``h(s) -> (y, H)``, the latter from the sensors' own models.
+
+    The prediction is one RK4 sub-step with its Jacobian (an SX Function) called ``substeps``
+    times, the Jacobians chained (``F = J_n ... J_1``): the same derivative as differentiating
+    the whole step at once, equal to rounding, with a C source of 0.4 MB instead of 2.6 MB.
+    Built at ``-O1``: 6 s of gcc on the development machine instead of the monolithic step's
+    minutes at ``-O2``, and a faster call (``bench/ekf_compile.py``).
+    """
     s = ca.SX.sym("s", NS)
     u = ca.SX.sym("u", model.nu)
     wind = ca.vertcat(s[12], s[13], 0)
     substeps = max(1, math.ceil(config.dt / config.max_substep - 1e-9))
-    x_next = rk4_step(model, substeps=substeps)(s[:12], u, wind, config.dt)
-    s_next = ca.vertcat(x_next, s[12:])
-    predict = ca.Function("ekf_predict", [s, u], [s_next, ca.jacobian(s_next, s)],
-                          ["s", "u"], ["s_next", "F"])
+    x_sub = rk4_step(model)(s[:12], u, wind, config.dt / substeps)
+    s_sub = ca.vertcat(x_sub, s[12:])
+    sub = ca.Function("ekf_substep", [s, u], [s_sub, ca.jacobian(s_sub, s)],
+                      ["s", "u"], ["s_next", "F"])
+    s_mx, u_mx = ca.MX.sym("s", NS), ca.MX.sym("u", model.nu)
+    s_next, jac = s_mx, ca.MX.eye(NS)
+    for _ in range(substeps):
+        s_next, j_sub = sub(s_next, u_mx)
+        jac = ca.mtimes(j_sub, jac)
+    predict = ca.Function("ekf_predict", [s_mx, u_mx], [s_next, jac], ["s", "u"],
+                          ["s_next", "F"])
     try:
-        predict = compiled(predict)
+        predict = compiled(predict, EKF_FLAGS, what="the EKF")
     except CompileError:
         pass  # CasADi's virtual machine: same numbers, slower
     h_funcs = {}

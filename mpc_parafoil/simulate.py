@@ -831,8 +831,29 @@ def simulate(
     >>> traj.status
     'completed'
     """
-    sim = Simulator(model, dt=dt, method=method, compile=compile, stall_airspeed=stall_airspeed)
+    if compile:
+        sim = _compiled_simulator(model, dt, method, stall_airspeed)
+    else:
+        sim = Simulator(model, dt=dt, method=method, stall_airspeed=stall_airspeed)
     return sim.run(x0, controls, wind, t_final, stop_altitude)
+
+
+_SIMULATORS: dict[tuple[int, float, str, float | None], Simulator] = {}
+
+
+def _compiled_simulator(model: ParafoilModel, dt: float, method: Method,
+                        stall_airspeed: float | None) -> Simulator:
+    """The compiled :class:`Simulator` of ``(model, dt, method, stall_airspeed)``, built once per
+    process: a new one would regenerate the C of its Functions (about 17 ms) only to find the
+    cached library. Its runs share nothing but the read-only compiled Functions."""
+    key = (id(model), float(dt), str(method), stall_airspeed)
+    sim = _SIMULATORS.get(key)
+    if sim is None or sim.model is not model:
+        sim = Simulator(model, dt=dt, method=method, compile=True, stall_airspeed=stall_airspeed)
+        if len(_SIMULATORS) >= 8:
+            _SIMULATORS.pop(next(iter(_SIMULATORS)))
+        _SIMULATORS[key] = sim
+    return sim
 
 
 def simulate_batch(
