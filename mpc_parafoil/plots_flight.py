@@ -58,6 +58,16 @@ _MIN_BOX = 0.35  # shortest side of the 3-D box, as a fraction of the longest ho
 _MOST_POINTS = 4000  # a line of a plant-rate log is thinned to about this many points
 _DEG = 180.0 / math.pi
 _GOOD_STATUS = ("solved", "not_an_optimizer")
+_INEXACT_STATUS = ("solved_inaccurate",)
+"""Usable but not converged: the rule for a real-time iteration (one QP per step), not a
+failure. Every other status (``max_iter``, ``time_limit``, ``infeasible``, ``failed``) is one."""
+_CROSSING_SIZES = (1.0, 0.7, 0.45)
+"""Marker sizes of the 1st, 2nd, 3rd... controller's crossing, relative to the first: drawn
+largest first, so that coinciding crossings stay visible as concentric rings."""
+
+
+def _crossing_size(k: int, largest: float) -> float:
+    return largest * _CROSSING_SIZES[min(k, len(_CROSSING_SIZES) - 1)]
 
 
 def _thin(n: int) -> slice:
@@ -348,15 +358,23 @@ def _front(ax: Axes, scene: _Scene, frame: _Frame, lat_half: float) -> None:
     ax.plot([0.0], [0.0], "+", color=_TARGET, ms=12, mew=1.2)
     ax.plot(scene.planned[:, 1], scene.planned[:, 2], "--", color=_PLANNED, lw=1.0)
     verts = [0.5 * h]
+    entries: list[Any] = []
     for k, (label, c, _) in enumerate(scene.items()):
         (_, lat, vert), crossed, last = scene.cross[label]
         ax.plot(last[:, 1], last[:, 2], "-", color=c, lw=1.0, alpha=0.55)
-        _crossing_marker(ax, (lat, vert), c, crossed, 10)
-        if crossed:  # a drop that never reached the plane is scored in the legend only
-            ax.annotate(f"{lat:+.2f}, {vert:+.2f}", (lat, vert), xytext=(8, 6 - 14 * k),
-                        textcoords="offset points", color=c, fontsize="small", weight="bold",
-                        bbox={"fc": "white", "ec": "none", "alpha": 0.75, "pad": 1.0})
+        ms = _crossing_size(k, 13.0)
+        _crossing_marker(ax, (lat, vert), c, crossed, ms)
+        # a drop that never reached the plane is scored as its nearest point
+        where = f"{lat:+.2f}, {vert:+.2f}" if crossed else "no crossing"
+        entries.append(Line2D([], [], ls="", marker="o", ms=0.75 * ms, mew=1.5, color=c,
+                              mec="k" if crossed else c, mfc=c if crossed else "white",
+                              label=f"{label}: {where}"))
+        if crossed:
             verts.append(abs(vert))
+    # the values in a legend placed where it hides the fewest points, not beside each marker
+    # (crossings a few cm apart would print their labels over each other)
+    ax.legend(handles=entries, loc="best", fontsize="small", framealpha=0.9,
+              title="crossing: lateral, vertical (m)", title_fontsize="small")
     v_half = max(1.2 * max(verts), 1.5)
     ground = -float(frame.centre[2])
     if ground > -v_half:
@@ -367,8 +385,8 @@ def _front(ax: Axes, scene: _Scene, frame: _Frame, lat_half: float) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_ylabel("vertical offset (m), + up")
     ax.grid(True, alpha=0.4)
-    ax.set_title(f"facade plane seen from outside (window centre at {-ground:g} m;"
-                 f" labels: lateral, vertical in m)", fontsize="medium")
+    ax.set_title(f"facade plane seen from outside (window centre at {-ground:g} m)",
+                 fontsize="medium")
 
 
 def _plan_zoom(ax: Axes, scene: _Scene, frame: _Frame) -> None:
@@ -379,10 +397,10 @@ def _plan_zoom(ax: Axes, scene: _Scene, frame: _Frame) -> None:
     ax.plot([-half, half], [0.0, 0.0], "-", color=_TARGET, lw=6, solid_capstyle="butt",
             zorder=5)
     ax.plot(scene.planned[:, 1], scene.planned[:, 0], "--", color=_PLANNED, lw=1.2, zorder=2)
-    for label, c, _ in scene.items():
+    for k, (label, c, _) in enumerate(scene.items()):
         (d, lat, _), crossed, last = scene.cross[label]
         ax.plot(last[:, 1], last[:, 0], "-", color=c, lw=1.5, zorder=3)
-        _crossing_marker(ax, (lat, d), c, crossed, 8)
+        _crossing_marker(ax, (lat, d), c, crossed, _crossing_size(k, 10.0))
     ax.set_ylim(ZOOM_M, -0.12 * ZOOM_M)  # the facade at the top, the approach flying up
     ax.set_xlabel("lateral offset (m), + right seen from outside looking in")
     ax.set_ylabel("distance in front\nof the facade (m)")
@@ -557,11 +575,23 @@ def _drop_wind(scene: _Scene) -> Figure:
                    f"Wind, velocity of the air (north-east-up){note}", scene)
 
 
+def _status_note(statuses: Sequence[str]) -> str:
+    """``"91 solved_inaccurate (one real-time iteration), 1 solved"``: the steps per status."""
+    counts: dict[str, int] = {}
+    for st in statuses:
+        counts[st] = counts.get(st, 0) + 1
+    parts = []
+    for st, n in sorted(counts.items(), key=lambda kv: -kv[1]):
+        note = " (real-time iteration)" if st in _INEXACT_STATUS else ""
+        parts.append(f"{n} {st}{note}")
+    return ", ".join(parts)
+
+
 def _drop_solver(scene: _Scene) -> Figure:
-    fig = _new_figure((9.0, 6.4))
+    fig = _new_figure((9.0, 6.8))
     tax, iax = _time_axes(fig, ("wall time per\nautopilot step (ms)",
                                 "iterations\n(lateral controller)"))
-    marks = {"fallback": False, "status": False}
+    marks = {"fallback": False, "failure": False}
     handles: list[Any] = []
     for label, c, log in scene.items():
         ms = np.asarray(log.solve_time, dtype=float) * 1e3
@@ -569,23 +599,28 @@ def _drop_solver(scene: _Scene) -> Figure:
         pos = np.where(ms > 0.0, ms, np.nan)
         tax.plot(t, pos, ".-", color=c, lw=0.8, ms=3)
         iax.plot(t, log.iterations[:len(t)], color=c, lw=1.2, drawstyle="steps-post")
+        statuses = [str(st) for st in log.status[:len(t)]]
         fb = np.array([f != "none" for f in log.fallback[:len(t)]], dtype=bool)
-        bad = np.array([s not in _GOOD_STATUS for s in log.status[:len(t)]], dtype=bool)
+        failed = np.array([st not in _GOOD_STATUS + _INEXACT_STATUS for st in statuses],
+                          dtype=bool)
         if np.any(fb):
             tax.plot(t[fb], pos[fb], "X", color=c, mec="k", ms=9, zorder=5)
             for ti in t[fb]:
                 iax.axvline(ti, color=c, lw=0.8, alpha=0.5)
             marks["fallback"] = True
-        if np.any(bad):
-            tax.plot(t[bad], pos[bad], "D", color=c, mfc="none", ms=7, mew=1.3, zorder=4)
-            marks["status"] = True
+        if np.any(failed):
+            tax.plot(t[failed], pos[failed], "D", color=c, mfc="none", mec="k", ms=7, mew=1.3,
+                     zorder=4)
+            marks["failure"] = True
         stats = (f"mean {np.nanmean(pos):.3g} ms, max {np.nanmax(pos):.3g} ms"
                  if np.any(np.isfinite(pos)) else "no timing")
-        if log.status and all(st == "not_an_optimizer" for st in log.status):
-            stats += ", state feedback (no iterations)"
         n_fb = int(fb.sum())
-        handles.append(Line2D([], [], color=c, lw=2.0, label=f"{label}: {stats}, {n_fb} "
-                                                             f"fallback{'s' * (n_fb != 1)}"))
+        text = f"{label}: {stats}, {n_fb} fallback{'s' * (n_fb != 1)}"
+        if statuses and all(st == "not_an_optimizer" for st in statuses):
+            text += "\n    state feedback (no iterations)"
+        elif statuses:
+            text += f"\n    {_status_note(statuses)}"
+        handles.append(Line2D([], [], color=c, lw=2.0, label=text))
     tax.set_yscale("log")
     tax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
     tax.yaxis.set_major_formatter(ScalarFormatter())
@@ -593,10 +628,12 @@ def _drop_solver(scene: _Scene) -> Figure:
     if marks["fallback"]:
         handles.append(Line2D([], [], ls="", marker="X", color="0.5", mec="k", ms=9,
                               label="fallback applied"))
-    if marks["status"]:
-        handles.append(Line2D([], [], ls="", marker="D", color="0.3", mfc="none", ms=7,
-                              label="status not solved"))
-    return _finish(fig, handles, "Solver effort per autopilot step", scene, ncol=2)
+    if marks["failure"]:
+        handles.append(Line2D([], [], ls="", marker="D", color="0.3", mfc="none", mec="k",
+                              ms=7, label="solver failure (max_iter, time_limit, infeasible "
+                                          "or failed)"))
+    return _finish(fig, handles, "Solver effort per autopilot step (solved_inaccurate: usable, "
+                                 "not marked)", scene, ncol=2)
 
 
 # ---------------------------------------------------------------------------- public
@@ -668,7 +705,9 @@ def plot_drop(
         * ``drop_wind.png``: wind north, east, up and horizontal speed at the vehicle (m/s),
           the estimate dashed when the navigation was not perfect;
         * ``drop_solver.png``: wall time per autopilot step (ms, log scale) and lateral
-          iterations, fallbacks and unsolved statuses marked.
+          iterations; fallbacks and solver failures marked, the steps per status counted in
+          the legend (``solved_inaccurate``, the rule for one real-time iteration, is usable
+          and not marked).
 
     Raises
     ------

@@ -167,3 +167,39 @@ def test_plot_drop_rejects_file_as_folder(tmp_path: Path) -> None:
         plot_drop({"a": synthetic_log()}, existing)
     with pytest.raises(PlotError, match=r"out_dir: expected a folder that can be created"):
         plot_drop({"a": synthetic_log()}, existing / "below")
+
+
+def test_solver_figure_marks_failures_not_inexact_rti_steps() -> None:
+    """``drop_solver``: a ``max_iter`` step is marked, a ``solved_inaccurate`` one (the rule of
+    a real-time iteration) is not; the legend counts the steps per status."""
+    from mpc_parafoil.plots_flight import _drop_solver, _Scene
+
+    log = synthetic_log(troubled=True)  # step 7 max_iter (with a fallback), 12 inaccurate
+    fig = _drop_solver(_Scene({"nmpc": log}, WINDOW, PATH))
+    tax = fig.axes[0]
+    diamonds = [ln for ln in tax.get_lines() if ln.get_marker() == "D"]
+    assert len(diamonds) == 1
+    assert_allclose(diamonds[0].get_xdata(), [log.ctrl_t[7]])
+    legend = fig.legends[0]
+    texts = [t.get_text() for t in legend.get_texts()]
+    n = log.ctrl_t.size
+    assert f"{n - 2} solved, 1 max_iter, 1 solved_inaccurate (real-time iteration)" in texts[0]
+    assert any(t.startswith("solver failure") for t in texts)
+
+
+def test_facade_view_keeps_coinciding_crossings_visible() -> None:
+    """Three crossings a centimetre apart: concentric markers of decreasing size, and their
+    values in one legend instead of labels printed over each other."""
+    from mpc_parafoil.plots_flight import _drop_top, _Scene
+
+    logs = {name: synthetic_log(0.01 * k, -0.01 * k, seed=k)
+            for k, name in enumerate(("lmpc", "pp", "nmpc"))}
+    fig = _drop_top(_Scene(logs, WINDOW, PATH))
+    front = next(ax for ax in fig.axes if ax.get_title().startswith("facade plane"))
+    sizes = [ln.get_markersize() for ln in front.get_lines()
+             if ln.get_marker() == "o" and len(ln.get_xdata()) == 1]
+    assert len(sizes) == 3 and sizes == sorted(sizes, reverse=True) and len(set(sizes)) == 3
+    assert not front.texts  # no annotation beside the markers
+    entries = [t.get_text() for t in front.get_legend().get_texts()]
+    assert [e.split(":")[0] for e in entries] == ["lmpc", "pp", "nmpc"]
+    assert entries[1] == "pp: +0.01, -0.01"
