@@ -24,6 +24,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
+from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
 from mpc_parafoil.montecarlo.schema import Study
 
@@ -206,36 +207,83 @@ def _solve_time(study: Study, rows: list[dict[str, Any]]) -> Figure:
     return fig
 
 
+METRIC_LABELS: dict[str, str] = {
+    "cep50_m": "CEP50 (m)", "cep90_m": "CEP90 (m)", "mean_miss_m": "mean miss distance (m)",
+    "cross_track_rms_m": "cross-track error, RMS (m)", "mean_solve_time_ms":
+    "mean solve time per step (ms)",
+}
+"""Axis labels of the summary metrics (``[choose] metric`` and the solve time)."""
+
+_LABEL_OFFSETS = ((4, 3, "left", "bottom"), (4, -3, "left", "top"),
+                  (-4, 3, "right", "bottom"), (-4, -3, "right", "top"))
+
+
+def _place_labels(fig: Figure, ax: Axes, points: list[tuple[float, float, str, str]]) -> None:
+    """Label points in the given order, each at the first of four offsets where it overlaps no
+    label placed before it and no marker; a label that fits nowhere is left out (the cell is
+    in ``report.md``)."""
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw_without_rendering()
+    marks = [ax.transData.transform((x, y)) for x, y, _, _ in points]
+    taken: list[Any] = []
+    for x, y, text, colour in points:
+        for dx, dy, ha, va in _LABEL_OFFSETS:
+            label = ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points",
+                                fontsize=6.5, color=colour, ha=ha, va=va)
+            box = label.get_window_extent(renderer).expanded(1.12, 1.25)
+            inside = ax.get_window_extent(renderer)
+            clear = (all(not box.overlaps(t) for t in taken)
+                     and not any(box.contains(mx, my) for mx, my in marks)
+                     and inside.contains(box.x0, box.y0) and inside.contains(box.x1, box.y1))
+            if clear:
+                taken.append(box)
+                break
+            label.remove()
+
+
 def _pareto(study: Study, summary: dict[str, Any]) -> Figure:
     choice = summary["choice"]
     metric = choice["metric"]
     cells = summary["cells"]
     front = {(p["cell"], p["controller"]) for p in choice["pareto"]}
-    fig = Figure(figsize=(8.0, 6.0))
+    fig = Figure(figsize=(8.0, 6.4), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     x = np.array([c["mean_solve_time_ms"] for c in cells], float)
     y = np.array([c[metric] for c in cells], float)
-    ax.scatter(x, y, s=18, color="0.6", label="cells")
-    for c, xi, yi in zip(cells, x, y, strict=True):
-        if math.isfinite(xi) and math.isfinite(yi):
-            ax.annotate(_short_label(c["values"]), (xi, yi), fontsize=6, color="0.3",
-                        xytext=(3, 2), textcoords="offset points")
+    ax.scatter(x, y, s=18, color="0.6", label="cells (labels: values of the grid axes)",
+               zorder=2)
     on_front = sorted((c for c in cells if (c["cell"], c["controller"]) in front),
                       key=lambda c: c["mean_solve_time_ms"])
     ax.plot([c["mean_solve_time_ms"] for c in on_front], [c[metric] for c in on_front], "-o",
-            color="#1f77b4", ms=5, label="Pareto front")
+            color="#1f77b4", ms=5, label="Pareto front", zorder=3)
     chosen = choice["chosen"]
     if chosen is not None:
         ax.plot([chosen["mean_solve_time_ms"]], [chosen[metric]], "*", color="#d62728", ms=18,
-                label=f"chosen: {_cell_label(chosen['values'])}")
+                label=f"chosen: {_cell_label(chosen['values'])}", zorder=4)
     limit = choice["max_mean_solve_time_ms"]
     if limit is not None:
         ax.axvline(limit, color="#d62728", ls=":", label=f"budget {limit:g} ms")
     axes = " / ".join(k.split(".")[-1] for k in (cells[0]["values"] if cells else {}))
-    ax.set(xscale="log", xlabel="mean solve time per step (ms)", ylabel=metric,
-           title=f"{study.name}: {metric} against compute time\n(points: {axes})")
+    ax.set(xscale="log", xlabel=METRIC_LABELS["mean_solve_time_ms"],
+           ylabel=METRIC_LABELS.get(metric, metric),
+           title=f"{study.name}: {METRIC_LABELS.get(metric, metric)} against compute time")
+    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    # the legend under the axes, never over a point
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2,
+               fontsize=7, title=f"labels: {axes}", title_fontsize=7)
+    # the front first, so that its labels win the space; the chosen cell first of all
+    def rank(c: dict[str, Any]) -> int:
+        key = (c["cell"], c["controller"])
+        return 0 if chosen is not None and key == (chosen["cell"], chosen["controller"]) \
+            else 1 if key in front else 2
+
+    ordered = sorted((c for c, xi, yi in zip(cells, x, y, strict=True)
+                      if math.isfinite(xi) and math.isfinite(yi)), key=rank)
+    _place_labels(fig, ax, [(c["mean_solve_time_ms"], c[metric], _short_label(c["values"]),
+                             "#1f77b4" if rank(c) < 2 else "0.35") for c in ordered])
     return fig
 
 
