@@ -52,8 +52,9 @@ def add_parser(subparsers: Any) -> None:
         description="Fly every drop of a study not yet recorded in --out, then write "
                     "drops.csv, timing.csv, summary.json, report.md and the figures.")
     run_p.add_argument("file", type=Path, metavar="STUDY.toml", help="study definition")
-    run_p.add_argument("--out", type=Path, required=True, metavar="DIR",
-                       help="output folder (one study per folder; re-running resumes)")
+    run_p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="output folder (one study per folder; re-running resumes; "
+                            "default results/<study name>)")
     run_p.add_argument("--n", type=count("drops per cell", 1), default=None, metavar="N",
                        help="drops per controller and cell instead of the file's n")
     run_p.add_argument("--workers", type=count("number of workers", 1),
@@ -93,6 +94,8 @@ def _run(args: argparse.Namespace, command: str) -> int:
     from mpc_parafoil.montecarlo.schema import load_study
 
     study = load_study(args.file)
+    if args.out is None:
+        args.out = Path("results") / study.name
     if args.n is not None:
         study = study.with_n(args.n)
     if args.controller:
@@ -120,7 +123,29 @@ def _run(args: argparse.Namespace, command: str) -> int:
               f"{c['hit_rate']:.2f}, CEP50 {c['cep50_m']:.3f} m, CEP90 {c['cep90_m']:.3f} m, "
               f"mean solve {c['mean_solve_time_ms']:.3f} ms")
     print(f"  wrote {len(result.outputs)} files to {args.out}")
+    _print_answer(s)
     return 0
+
+
+def _print_answer(summary: dict[str, Any]) -> None:
+    """The study's answer last, where a terminal leaves it in sight; warnings on stderr."""
+    answer = summary.get("answer")
+    if not answer:
+        return
+    print("answer:")
+    for line in answer["lines"]:
+        print(f"  {line}")
+    choice = summary.get("choice")
+    if choice and choice.get("chosen"):
+        chosen, metric = choice["chosen"], choice["metric"]
+        values = ", ".join(f"{k}={v}" for k, v in chosen["values"].items())
+        budget = choice.get("max_mean_solve_time_ms")
+        print(f"  [choose] smallest {metric} on the Pareto front"
+              f"{f' within {budget:g} ms' if budget is not None else ''}: "
+              f"{chosen['controller']} ({values}), {metric} {chosen[metric]:.3f}, mean solve "
+              f"{chosen['mean_solve_time_ms']:.3f} ms")
+    for warning in answer["warnings"]:
+        print(f"{PROG}: warning: {warning}", file=sys.stderr)
 
 
 def _replay(args: argparse.Namespace, command: str) -> int:

@@ -11,6 +11,16 @@ r"""Statistics of a study: circular error probable, hit rates, and their confide
      + \frac{z^2}{4 n^2}}}{1 + \frac{z^2}{n}}, \qquad z = 1.959964,
 
   which stays inside [0, 1] and is sensible at 0 or n hits, unlike the normal approximation.
+* The difference of two hit rates has Newcombe's hybrid score interval (his method 10), built
+  from the two Wilson intervals ``[l_i, u_i]`` around ``p_i``:
+
+  .. math::
+
+     p_1 - p_2 - \sqrt{(p_1 - l_1)^2 + (u_2 - p_2)^2}, \quad
+     p_1 - p_2 + \sqrt{(u_1 - p_1)^2 + (p_2 - l_2)^2}.
+
+  It treats the two groups as independent, which is conservative when they fly the same
+  seeds (positively correlated outcomes).
 * A comparison of two controllers uses the drops both flew (same seeds: common random numbers)
   and a paired bootstrap of the difference of a quantile, resampling the pairs.
 """
@@ -25,7 +35,8 @@ import numpy.typing as npt
 
 from mpc_parafoil.errors import StudyError
 
-__all__ = ["Z95", "bootstrap_quantile", "paired_quantile_difference", "wilson_interval"]
+__all__ = ["Z95", "bootstrap_quantile", "newcombe_difference", "paired_quantile_difference",
+           "wilson_interval"]
 
 Z95 = 1.959963984540054
 """Two-sided 95 % standard normal quantile."""
@@ -60,6 +71,33 @@ def wilson_interval(hits: int, n: int, z: float = Z95) -> tuple[float, float]:
     low = 0.0 if hits == 0 else max(0.0, centre - half)
     high = 1.0 if hits == n else min(1.0, centre + half)
     return low, high
+
+
+def newcombe_difference(hits_1: int, n_1: int, hits_2: int, n_2: int,
+                        z: float = Z95) -> tuple[float, float, float]:
+    """Difference of two hit rates ``p_1 - p_2`` with Newcombe's hybrid score interval.
+
+    Parameters
+    ----------
+    hits_1, n_1 : int
+        Successes and trials of the first group.
+    hits_2, n_2 : int
+        Successes and trials of the second group.
+    z : float
+        Standard normal quantile (default: 95 % two-sided).
+
+    Returns
+    -------
+    (difference, low, high) : tuple of float
+        ``nan`` when a group has no trials.
+    """
+    if n_1 == 0 or n_2 == 0:
+        return math.nan, math.nan, math.nan
+    p1, p2 = hits_1 / n_1, hits_2 / n_2
+    l1, u1 = wilson_interval(hits_1, n_1, z)
+    l2, u2 = wilson_interval(hits_2, n_2, z)
+    d = p1 - p2
+    return d, d - math.hypot(p1 - l1, u2 - p2), d + math.hypot(u1 - p1, p2 - l2)
 
 
 def bootstrap_quantile(values: Sequence[float] | Array, q: float, seed: int,

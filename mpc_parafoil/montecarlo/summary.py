@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from mpc_parafoil.montecarlo.answer import study_answer
 from mpc_parafoil.montecarlo.schema import NO_FAULT, Study
 from mpc_parafoil.montecarlo.stats import (
     bootstrap_quantile,
@@ -264,7 +265,8 @@ def summarize(study: Study, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         _compare(study, cell, a, b, groups.get((cell, a), []), groups.get((cell, b), []))
         for cell in range(study.n_cells) for a, b in combinations(study.labels, 2)]
     out.update({"cells": cells, "comparisons": comparisons,
-                "by_factor": _by_factor(study, rows), "choice": _choose(study, cells)})
+                "by_factor": _by_factor(study, rows), "choice": _choose(study, cells),
+                "answer": study_answer(cells, study.n)})
     faults = _fault_comparisons(study, groups)
     if faults:
         out["fault_comparisons"] = faults
