@@ -202,7 +202,7 @@ def test_command_check_prints_the_json(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["--settings", "{bad}"], r"--settings .*: expected fields of LinearMPCSettings .*got "
+    (["--settings", "{bad}"], r"--settings .*: \[lmpc\] expected fields of LinearMPCSettings .*got "
                               r"horizonn"),
     (["--settings", "{bad_value}"], r"LinearMPCSettings.horizon: expected a valid value"),
     (["--settings", "{missing}"], r"--settings .*: expected a readable TOML file"),

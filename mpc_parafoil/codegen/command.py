@@ -7,10 +7,14 @@ which ``.gitignore`` keeps out of the repository). ``--build`` runs ``make`` the
 builds, runs the seeded rows through C and Python and prints the comparison as JSON (also
 written to ``check.json`` in the output folder).
 
-``--settings`` is a TOML file of controller settings: the fields of
-:class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
-:class:`~mpc_parafoil.control.nmpc.NMPCSettings`, at the top level or in an ``[lmpc]`` /
-``[nmpc]`` table.
+Without ``--settings`` the library is the controller ``mpc-parafoil drop`` flies
+(:class:`~mpc_parafoil.drop.DropScenario`'s ``lmpc`` / ``nmpc``: 0.25 s steps over 20). A
+``--settings`` TOML file (:mod:`mpc_parafoil.settings_file`, the format of ``drop --settings``;
+``solvers/examples/lmpc.toml`` and ``nmpc.toml`` spell the defaults out) changes fields of it:
+those of :class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
+:class:`~mpc_parafoil.control.nmpc.NMPCSettings`, in an ``[lmpc]`` / ``[nmpc]`` table or at the
+top level. ``--verbose`` prints the compiler's warnings (the JSON always lists them under
+``warnings``).
 """
 
 from __future__ import annotations
@@ -19,8 +23,6 @@ import argparse
 import json
 import shlex
 import sys
-import tomllib
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -52,12 +54,18 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME_OR_PATH",
                    help=f"built-in vehicle name or TOML path (default {DEFAULT_VEHICLE})")
     p.add_argument("--settings", type=Path, default=None, metavar="FILE",
-                   help="TOML file of controller settings (default: the settings' defaults)")
+                   help="TOML file of controller settings, e.g. solvers/examples/lmpc.toml "
+                        "(default: the controller 'drop' flies: 0.25 s steps over a 20-step "
+                        "horizon)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default solvers/generated/<controller>)")
     p.add_argument("--build", action="store_true", help="compile with make (gcc -O2)")
     p.add_argument("--check", action="store_true",
-                   help="build, run the seeded rows through C and Python, print JSON")
+                   help="build, run the seeded rows through C and Python, write check.json "
+                        "and print it (the report is JSON with or without --json)")
+    p.add_argument("--verbose", action="store_true",
+                   help="also print the compiler's warnings (with --build or --check; the "
+                        "JSON always lists them)")
     p.add_argument("--steps", type=count("number of steps", 1), default=200,
                    metavar="N", help="rows of the check (default 200)")
     p.add_argument("--seed", type=count("seed", 0), default=0, metavar="N",
@@ -69,48 +77,28 @@ def add_parser(subparsers: Any) -> None:
 
 
 def load_settings(controller: str, path: Path | None) -> Any:
-    """The settings of ``controller`` from a TOML file (or the defaults without a file).
+    """The settings of ``controller``: those ``drop`` flies, with a TOML file's fields.
 
     Parameters
     ----------
     controller : {"lmpc", "nmpc"}
         Which settings class.
     path : Path, optional
-        TOML file: the fields at the top level or in a ``[lmpc]`` / ``[nmpc]`` table.
+        TOML file (:mod:`mpc_parafoil.settings_file`): the fields in a ``[lmpc]`` / ``[nmpc]``
+        table or at the top level; its other blocks are checked, not used.
 
     Raises
     ------
     MpcParafoilError
         If the file cannot be read, holds an unknown field or a bad value.
     """
-    from mpc_parafoil.codegen.common import CodegenError
-    from mpc_parafoil.control.lmpc import LinearMPCSettings
-    from mpc_parafoil.control.nmpc import NMPCSettings
+    from mpc_parafoil.drop import DropScenario
+    from mpc_parafoil.settings_file import load_settings_file
 
-    cls: Any = LinearMPCSettings if controller == "lmpc" else NMPCSettings
     if path is None:
-        return cls()
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:  # TOMLDecodeError is a ValueError
-        # (so is a too-long integer literal)
-        raise CodegenError(f"--settings {path}: expected a readable TOML file, got {exc}"
-                           ) from exc
-    table = data.get(controller, data)
-    if not isinstance(table, dict):
-        raise CodegenError(f"--settings {path}: expected a [{controller}] table, got "
-                           f"{type(table).__name__}")
-    table = {k: v for k, v in table.items() if k not in CONTROLLERS}
-    names = {f.name for f in fields(cls)}
-    unknown = sorted(set(table) - names)
-    if unknown:
-        raise CodegenError(f"--settings {path}: expected fields of {cls.__name__} "
-                           f"({', '.join(sorted(names))}), got {', '.join(unknown)}")
-    try:
-        return cls(**table)
-    except TypeError as exc:
-        raise CodegenError(f"--settings {path}: expected valid {cls.__name__} fields, got "
-                           f"{exc}") from exc
+        return getattr(DropScenario(), controller)
+    blocks = load_settings_file(path, top_level=controller)
+    return blocks.get(controller, getattr(DropScenario(), controller))
 
 
 def _command_line(args: argparse.Namespace, out: Path) -> str:
@@ -156,6 +144,7 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
         result["static_library"] = str(lib.static_library)
         result["warnings_controller"] = len(warnings["controller"])
         result["warnings_qp_solver"] = len(warnings["qp_solver"])
+        result["warnings"] = warnings  # the compiler's lines: the QP solver's are upstream code
     if args.check:
         valgrind = not args.no_valgrind
         if args.controller == "lmpc":
@@ -186,6 +175,10 @@ def run(args: argparse.Namespace) -> int:
     except (MpcParafoilError, OSError) as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    if getattr(args, "verbose", False):
+        for part, lines in result.get("warnings", {}).items():
+            for line in lines:
+                print(f"{PROG}: {part} warning: {line}", file=sys.stderr)
     if args.json or args.check:
         print(json.dumps(result, indent=2))
     else:
