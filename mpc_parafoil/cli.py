@@ -362,6 +362,16 @@ def build_parser() -> argparse.ArgumentParser:
     drp.add_argument("--release-distance", type=_number("release distance in m", positive=True),
                      default=120.0, metavar="M",
                      help="horizontal distance of the release from the window, m (default 120)")
+    drp.add_argument("--settings", type=Path, default=None, metavar="FILE",
+                     help="TOML file of settings: [lmpc], [pp], [nmpc], [planner] tables whose "
+                          "fields replace the defaults (as 'codegen --settings' and a study's "
+                          "settings; e.g. solvers/examples/lmpc.toml)")
+    drp.add_argument("--horizon", type=count("horizon in steps", 1), default=None, metavar="N",
+                     help="prediction horizon of the MPCs, steps (default 20; overrides "
+                          "--settings)")
+    drp.add_argument("--dt", type=_number("MPC step in s", positive=True), default=None,
+                     metavar="S", help="sample time of the MPCs, s (default 0.25; overrides "
+                                       "--settings)")
     drp.add_argument("--json", action="store_true", help="print one JSON object")
     drp.add_argument("--out", type=Path, default=Path("results/drop"), metavar="DIR",
                      help="output folder (default results/drop)")

@@ -7,6 +7,7 @@ functions here; each returns the exit code.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import shlex
@@ -17,7 +18,7 @@ from typing import Any, Literal, cast
 import numpy as np
 
 from mpc_parafoil._argtypes import EXIT_OK, PROG, SEED_VEHICLE
-from mpc_parafoil.errors import TrimError
+from mpc_parafoil.errors import MpcParafoilError, SettingsError, TrimError
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.planner import (
     PlannerSettings,
@@ -389,6 +390,27 @@ _DROP_KEYS = ("controller", "miss_distance_m", "window_lateral_error_m",
               "max_solve_time_ms", "saturation_fraction", "fallback_count")
 
 
+def _drop_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The settings blocks of ``drop``: ``--settings`` on the drop's defaults, then
+    ``--horizon`` and ``--dt`` on both MPCs."""
+    from mpc_parafoil.drop import DropScenario
+    from mpc_parafoil.settings_file import load_settings_file
+
+    blocks = {} if args.settings is None else load_settings_file(args.settings)
+    shortcuts = {k: v for k, v in (("horizon", args.horizon), ("dt", args.dt)) if v is not None}
+    if shortcuts:
+        defaults = DropScenario()
+        given = " and ".join(f"--{k} {v:g}" for k, v in shortcuts.items())
+        for name in ("lmpc", "nmpc"):
+            try:
+                blocks[name] = dataclasses.replace(blocks.get(name, getattr(defaults, name)),
+                                                   **shortcuts)
+            except MpcParafoilError as exc:
+                raise SettingsError(f"{given}: change it; the {name} refuses it: {exc}"
+                                    ) from exc
+    return blocks
+
+
 def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from mpc_parafoil.drop import DropScenario, run_drop
     from mpc_parafoil.plots_flight import plot_drop
@@ -397,7 +419,7 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
         vehicle=str(args.vehicle), target=args.target, wind_speed=args.wind_speed,
         wind_from_deg=args.wind_from, turbulence=args.turbulence, sensors=args.sensors,
         seed=args.seed, dispersion=args.dispersion, release_height=args.release_height,
-        release_distance=args.release_distance,
+        release_distance=args.release_distance, **_drop_settings(args),
     )
     controllers = cast(tuple[Literal["lmpc", "pp", "nmpc"], ...],
                        {"both": ("lmpc", "pp"), "all": ("lmpc", "pp", "nmpc")}.get(
@@ -422,6 +444,9 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
                      "release_distance_m": scenario.release_distance,
                      "window_centre_m": list(scenario.window_centre),
                      "window_normal_deg": scenario.window_normal_deg},
+        "settings_file": None if args.settings is None else str(args.settings),
+        "settings": {name: dataclasses.asdict(getattr(scenario, name))
+                     for name in ("lmpc", "pole_placement", "nmpc", "planner")},
         "plan": first.plan.to_dict(),
         "results": rows,
         "command": shlex.join([PROG, *argv]),

@@ -51,3 +51,53 @@ def test_drop_argument_errors(tmp_path, capsys, extra: list[str], match: str) ->
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1, err
     assert re.search(match, err[0]), err[0]
+
+
+def test_drop_settings_file_and_shortcuts_are_flown_and_recorded(tmp_path, capsys) -> None:
+    """``--settings`` replaces the named fields of the drop's controllers, ``--dt`` then sets
+    both MPCs' step; drop.json records every field flown."""
+    from dataclasses import asdict
+
+    from mpc_parafoil.drop import DropScenario
+
+    settings = tmp_path / "tuned.toml"
+    settings.write_text("[lmpc]\nhorizon = 12\nr_rate = 0.1\n[planner]\nmargin = 0.1\n")
+    out = tmp_path / "drop"
+    assert main(["drop", "--controller", "lmpc", "--settings", str(settings), "--dt", "0.5",
+                 "--json", "--out", str(out)]) == 0
+    capsys.readouterr()
+    summary = json.loads((out / "drop.json").read_text())
+    default = DropScenario()
+    expected_lmpc = {**asdict(default.lmpc), "horizon": 12, "r_rate": 0.1, "dt": 0.5}
+    assert summary["settings"]["lmpc"] == expected_lmpc
+    assert summary["settings"]["nmpc"] == {**asdict(default.nmpc), "dt": 0.5}
+    assert summary["settings"]["planner"] == {**asdict(default.planner), "margin": 0.1}
+    # JSON has no tuples: compare through a JSON round trip
+    assert summary["settings"]["pole_placement"] == json.loads(
+        json.dumps(asdict(default.pole_placement)))
+    assert summary["settings_file"] == str(settings)
+
+
+@pytest.mark.parametrize(("content", "extra", "match"), [
+    (None, [], r"--settings .*none\.toml: expected a readable TOML file"),
+    ("[lqr]\nq = 1\n", [], r"--settings .*: expected tables among \['lmpc', 'nmpc', 'planner', "
+                           r"'pp'\], got \[lqr\]"),
+    ("[lmpc]\nhorizonn = 3\n", [], r"\[lmpc\] expected fields of LinearMPCSettings .* got "
+                                   r"horizonn"),
+    ("horizon = 3\n", [], r"expected tables .* got top-level keys horizon"),
+    (None, ["--horizon", "0"], r"--horizon: expected horizon in steps >= 1, got 0"),
+    (None, ["--dt", "-1"], r"--dt: expected a positive MPC step in s"),
+], ids=["missing-file", "unknown-table", "unknown-field", "top-level", "zero-horizon",
+        "negative-dt"])
+def test_drop_settings_errors_name_the_option(tmp_path, capsys, content: str | None,
+                                              extra: list[str], match: str) -> None:
+    path = tmp_path / "none.toml"
+    if content is not None:
+        path.write_text(content)
+    argv = ["drop", "--out", str(tmp_path / "x"), *extra]
+    if content is not None or not extra:
+        argv += ["--settings", str(path)]
+    code = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert re.search(match, err[0]), err[0]
