@@ -199,6 +199,11 @@ def test_command_check_prints_the_json(tmp_path: Path, capsys: pytest.CaptureFix
     assert result["controller"] == "lmpc" and result["settings"]["horizon"] == 8
     assert result["max_abs_diff"] <= C_TO_TWIN_TOL
     assert json.loads((out / "check.json").read_text())["steps"] == 30
+    # the compiler's warning lines themselves, not only their count
+    for part in ("controller", "qp_solver"):
+        lines = result["warnings"][part]
+        assert len(lines) == result[f"warnings_{part}"]
+        assert all("warning:" in line for line in lines)
 
 
 @pytest.mark.parametrize(("argv", "message"), [
