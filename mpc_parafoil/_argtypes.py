@@ -7,9 +7,11 @@ runs, so ``--help``, ``--version`` and refused arguments need no numerical impor
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Callable
 
-__all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_OK", "PROG", "SEED_VEHICLE", "count"]
+__all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_OK", "PROG", "SEED_VEHICLE", "count",
+           "with_remedy"]
 
 PROG = "mpc-parafoil"
 EXIT_OK = 0
@@ -36,3 +38,41 @@ def count(what: str, low: int) -> Callable[[str], int]:
 
     convert.__name__ = what  # argparse names the type in some messages
     return convert
+
+
+# which options decide the outcome of each kind of refusal, per command
+_REMEDIES: dict[str, dict[str, str]] = {
+    "VehicleError": {"": "--vehicle (a name from 'mpc-parafoil vehicles' or a valid vehicle "
+                         "file)"},
+    "TrimError": {"polar": "--turn-brake, --formulation or --vehicle",
+                  "": "--brake, --aileron, --formulation or --vehicle"},
+    "SimulationError": {"simulate": "--u0, --w0, --altitude, --duration, --dt or the wind "
+                                    "options", "": "--vehicle or the scenario options"},
+    "WindError": {"": "--wind-speed, --wind-from, --shear or --turbulence"},
+    "SensorError": {"": "--sensors"},
+    "CodegenError": {"": "--settings, --out or --vehicle"},
+    "OSError": {"": "--out (a folder you can write)"},
+}
+_NAMES_AN_OPTION = re.compile(r"(^|[\s(])--[a-z]")
+
+
+def with_remedy(message: str, exc: BaseException, command: str | None) -> str:
+    """``message`` with the options to change appended, ``"...; change --vehicle (...)"``, when it
+    names no command-line option itself (library messages name the field, not the option).
+
+    Parameters
+    ----------
+    message : str
+        The refusal, one line.
+    exc : BaseException
+        What was raised (its class picks the options).
+    command : str, optional
+        The subcommand (``simulate``, ``polar``, ...), for options that differ between them.
+    """
+    if _NAMES_AN_OPTION.search(message):
+        return message
+    for cls in type(exc).__mro__:
+        table = _REMEDIES.get(cls.__name__)
+        if table is not None:
+            return f"{message}; change {table.get(command or '', table[''])}"
+    return message

@@ -55,6 +55,7 @@ from mpc_parafoil._argtypes import (
     PROG,
     SEED_VEHICLE,
     count,
+    with_remedy,
 )
 from mpc_parafoil.codegen import command as codegen_command
 from mpc_parafoil.errors import MpcParafoilError
@@ -447,12 +448,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code: int = args.handler(args, args_list)
     except MpcParafoilError as exc:
-        return _fail(str(exc))
+        return _fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
     except BrokenPipeError:  # stdout closed early (``| head``): stop quietly
         _silence_stdout()
         return EXIT_BROKEN_PIPE
     except OSError as exc:  # an output folder or file that cannot be written
-        return _fail(str(exc))
+        return _fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
     return code
 
 

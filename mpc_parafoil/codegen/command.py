@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from mpc_parafoil._argtypes import count
+from mpc_parafoil._argtypes import count, with_remedy
 from mpc_parafoil.errors import MpcParafoilError
 
 __all__ = ["add_parser", "load_settings", "run"]
@@ -173,7 +173,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = _work(args)
     except (MpcParafoilError, OSError) as exc:
-        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        message = with_remedy(" ".join(str(exc).split()), exc, "codegen")
+        print(f"{PROG}: error: {message}", file=sys.stderr)
         return 2
     if getattr(args, "verbose", False):
         for part, lines in result.get("warnings", {}).items():
