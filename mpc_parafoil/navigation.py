@@ -216,8 +216,8 @@ class PerfectNavigation:
 
 
 EKF_FLAGS: tuple[str, ...] = ("-O1",)
-"""Compiler flags of the EKF's prediction: ``-O1`` compiles the large generated Jacobian 1.6 x
-faster than ``-O2`` and calls it faster too (``bench/ekf_compile.py``)."""
+"""Compiler flags of the EKF's prediction: ``-O1`` compiles the generated Jacobian 1.6-2.7 x
+faster than ``-O2`` and calls it within 10 % as fast (``bench/ekf_compile.py``)."""
 
 
 def _filter_functions(
@@ -229,8 +229,8 @@ def _filter_functions(
     The prediction is one RK4 sub-step with its Jacobian (an SX Function) called ``substeps``
     times, the Jacobians chained (``F = J_n ... J_1``): the same derivative as differentiating
     the whole step at once, equal to rounding, with a C source of 0.4 MB instead of 2.6 MB.
-    Built at ``-O1``: 6 s of gcc on the development machine instead of the monolithic step's
-    minutes at ``-O2``, and a faster call (``bench/ekf_compile.py``).
+    Built at ``-O1``: about 5 s of gcc on the development machine instead of the monolithic
+    step's 20 minutes at ``-O2`` (loaded machine), and a faster call (``bench/ekf_compile.py``).
     """
     s = ca.SX.sym("s", NS)
     u = ca.SX.sym("u", model.nu)
