@@ -214,3 +214,23 @@ def test_simulate_study(tmp_path: Path) -> None:
     flights = result.summary["flights"]
     assert len(flights) == 4 and all(f["end"] == "completed" for f in flights)
     assert np.isfinite([f["final_airspeed_m_s"] for f in flights]).all()
+
+
+@pytest.mark.slow  # flies two drops
+def test_cli_out_defaults_to_results_and_the_answer_is_printed(
+        tiny_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    monkeypatch.chdir(tmp_path)
+    code = main(["study", "run", str(tiny_file), "--controller", "pp", "--executor", "serial",
+                 "--no-figures"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    summary = json.loads((tmp_path / "results" / "tiny" / "summary.json").read_text())
+    assert summary["answer"]["best"]["controller"] == "pp"
+    out = captured.out.splitlines()
+    assert "answer:" in out
+    assert any(line.startswith("  best: pp") for line in out)
+    # the other cell was refused by the planner: nothing to compare the best with
+    assert summary["answer"]["runner_up"] is None and not summary["answer"]["warnings"]
