@@ -48,28 +48,27 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from mpc_parafoil import __version__, commands
-from mpc_parafoil._argtypes import count
-from mpc_parafoil.codegen import command as codegen_command
-from mpc_parafoil.commands import (
+from mpc_parafoil import __version__
+from mpc_parafoil._argtypes import (
     EXIT_BROKEN_PIPE,
     EXIT_ERROR,
     EXIT_OK,
     PROG,
     SEED_VEHICLE,
+    count,
+    with_remedy,
 )
+from mpc_parafoil.codegen import command as codegen_command
 from mpc_parafoil.errors import MpcParafoilError
-from mpc_parafoil.guidance.planner import (
-    GroundTarget,
-    PlannerSettings,
-    Target,
-    WindowTarget,
-)
-from mpc_parafoil.model import FORMULATIONS
+from mpc_parafoil.guidance.targets import GroundTarget, Target, WindowTarget
 from mpc_parafoil.montecarlo import command as study_command
 from mpc_parafoil.vehicle import DEFAULT_VEHICLE
 
 __all__ = ["EXIT_ERROR", "EXIT_OK", "PROG", "build_parser", "main"]
+
+FORMULATIONS = ("rigid6", "seed6", "ninedof")
+"""The choices of ``--formulation``: :data:`mpc_parafoil.model.FORMULATIONS`, spelled here so
+that the parser is built without CasADi (a test holds the two equal)."""
 
 
 class _UsageError(Exception):
@@ -165,6 +164,20 @@ _target.__name__ = "target"
 
 
 # ---------------------------------------------------------------------------- parser
+def _command(name: str) -> Callable[[argparse.Namespace, list[str]], int]:
+    """The handler ``mpc_parafoil.commands.<name>``, imported only when the command runs, so
+    that ``--help``, ``--version`` and refused arguments need neither plots nor solvers."""
+
+    def handler(args: argparse.Namespace, argv: list[str]) -> int:
+        from mpc_parafoil import commands
+
+        code: int = getattr(commands, name)(args, argv)
+        return code
+
+    handler.__name__ = name
+    return handler
+
+
 def _add_model_arguments(parser: argparse.ArgumentParser, *, inputs: bool = True) -> None:
     parser.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME_OR_PATH",
                         help=f"built-in vehicle name or path to a vehicle TOML file "
@@ -243,12 +256,12 @@ def build_parser() -> argparse.ArgumentParser:
                           "overlay figures")
     sim.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR",
                      help="output folder (default results/simulate)")
-    sim.set_defaults(handler=commands.cmd_simulate)
+    sim.set_defaults(handler=_command("cmd_simulate"))
 
     trm = sub.add_parser("trim", help="steady glide or steady turn",
                          description="Steady glide (delta_a = 0) or steady turn in still air.")
     _add_model_arguments(trm)
-    trm.set_defaults(handler=commands.cmd_trim)
+    trm.set_defaults(handler=_command("cmd_trim"))
 
     pol = sub.add_parser("polar", help="glide polar and steady-turn envelope; writes tables "
                                        "and figures",
@@ -267,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="symmetric brake held in the turns, in [0, 1] (default 0)")
     pol.add_argument("--out", type=Path, default=Path("results/polar"), metavar="DIR",
                      help="output folder (default results/polar)")
-    pol.set_defaults(handler=commands.cmd_polar)
+    pol.set_defaults(handler=_command("cmd_polar"))
 
     lin = sub.add_parser("linearize", help="linear model and modes about a trim point",
                          description="Exact linearization about the steady glide or turn at "
@@ -281,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--dt", type=_number("sample time in s", positive=True), default=None,
                      metavar="S", help="also give the zero-order-hold discretization Ad, Bd "
                                        "at this sample time, s")
-    lin.set_defaults(handler=commands.cmd_linearize)
+    lin.set_defaults(handler=_command("cmd_linearize"))
 
     pln = sub.add_parser("plan", help="path from a release point to a window or a ground "
                                       "target; writes plan.json and figures",
@@ -304,18 +317,17 @@ def build_parser() -> argparse.ArgumentParser:
                      default=270.0, metavar="DEG",
                      help="direction the wind blows from, deg clockwise from north (default "
                           "270, a west wind)")
-    defaults = PlannerSettings()
-    pln.add_argument("--margin", type=_number("glide margin", 0.0, 0.49),
-                     default=defaults.margin, metavar="M",
-                     help=f"fraction by which each segment's glide range is shrunk at both "
-                          f"ends (default {defaults.margin:g})")
+    pln.add_argument("--margin", type=_number("glide margin", 0.0, 0.49), default=None,
+                     metavar="M",
+                     help="fraction by which each segment's glide range is shrunk at both "
+                          "ends (default: the planner's, PlannerSettings.margin)")
     pln.add_argument("--final-length", type=_number("final length in m", positive=True),
-                     default=defaults.final_length, metavar="M",
-                     help=f"length of the straight final approach, m (default "
-                          f"{defaults.final_length:g})")
+                     default=None, metavar="M",
+                     help="length of the straight final approach, m (default: the "
+                          "planner's, PlannerSettings.final_length)")
     pln.add_argument("--out", type=Path, default=Path("results/plan"), metavar="DIR",
                      help="output folder (default results/plan)")
-    pln.set_defaults(handler=commands.cmd_plan)
+    pln.set_defaults(handler=_command("cmd_plan"))
 
     drp = sub.add_parser("drop", help="guided drop through a window (or onto a ground point) "
                                       "with the linear MPC, pole placement and/or the NMPC",
@@ -352,16 +364,26 @@ def build_parser() -> argparse.ArgumentParser:
     drp.add_argument("--release-distance", type=_number("release distance in m", positive=True),
                      default=120.0, metavar="M",
                      help="horizontal distance of the release from the window, m (default 120)")
+    drp.add_argument("--settings", type=Path, default=None, metavar="FILE",
+                     help="TOML file of settings: [lmpc], [pp], [nmpc], [planner] tables whose "
+                          "fields replace the defaults (as 'codegen --settings' and a study's "
+                          "settings; e.g. solvers/examples/lmpc.toml)")
+    drp.add_argument("--horizon", type=count("horizon in steps", 1), default=None, metavar="N",
+                     help="prediction horizon of the MPCs, steps (default 20; overrides "
+                          "--settings)")
+    drp.add_argument("--dt", type=_number("MPC step in s", positive=True), default=None,
+                     metavar="S", help="sample time of the MPCs, s (default 0.25; overrides "
+                                       "--settings)")
     drp.add_argument("--json", action="store_true", help="print one JSON object")
     drp.add_argument("--out", type=Path, default=Path("results/drop"), metavar="DIR",
                      help="output folder (default results/drop)")
-    drp.set_defaults(handler=commands.cmd_drop)
+    drp.set_defaults(handler=_command("cmd_drop"))
 
     veh = sub.add_parser("vehicles", help="list the built-in vehicles",
                          description="List the built-in vehicles with their descriptions.")
     veh.add_argument("--json", action="store_true", help="print a JSON object name -> "
                                                          "description")
-    veh.set_defaults(handler=commands.cmd_vehicles)
+    veh.set_defaults(handler=_command("cmd_vehicles"))
 
     codegen_command.add_parser(sub)
     study_command.add_parser(sub)
@@ -435,12 +457,12 @@ def main(argv: list[str] | None = None) -> int:
             warnings.showwarning = _show_warning
             code: int = args.handler(args, args_list)
     except MpcParafoilError as exc:
-        return _fail(str(exc))
+        return _fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
     except BrokenPipeError:  # stdout closed early (``| head``): stop quietly
         _silence_stdout()
         return EXIT_BROKEN_PIPE
     except OSError as exc:  # an output folder or file that cannot be written
-        return _fail(str(exc))
+        return _fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
     return code
 
 

@@ -53,3 +53,7 @@ class StudyError(MpcParafoilError, ValueError):
 
 class VehicleWarning(UserWarning):
     """A vehicle loads and flies but one of its numbers is implausible (docs/model.md)."""
+
+
+class SettingsError(MpcParafoilError, ValueError):
+    """A controller or planner settings file (TOML, ``--settings``) is malformed."""
