@@ -49,3 +49,7 @@ class SensorError(MpcParafoilError, ValueError):
 
 class StudyError(MpcParafoilError, ValueError):
     """A study definition (TOML) is malformed, or a study's output folder does not match it."""
+
+
+class IdentificationError(MpcParafoilError, ValueError):
+    """A flight log, a parameter list or an identification request is malformed."""
