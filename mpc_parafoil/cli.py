@@ -47,7 +47,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from mpc_parafoil import __version__, commands
+from mpc_parafoil import __version__, commands, identify_command, maneuver_command
 from mpc_parafoil._argtypes import count
 from mpc_parafoil.codegen import command as codegen_command
 from mpc_parafoil.commands import (
@@ -243,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR",
                      help="output folder (default results/simulate)")
     sim.set_defaults(handler=commands.cmd_simulate)
+    maneuver_command.extend_simulate(sim)
 
     trm = sub.add_parser("trim", help="steady glide or steady turn",
                          description="Steady glide (delta_a = 0) or steady turn in still air.")
@@ -364,6 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     codegen_command.add_parser(sub)
     study_command.add_parser(sub)
+    identify_command.add_parser(sub)
     return parser
 
 

@@ -303,9 +303,13 @@ def identify(logs: Sequence[FlightLogData], vehicle: Vehicle, params: Sequence[s
     s = settings or IdentifySettings()
     t0 = time.perf_counter()
     check_logs(logs)
-    plist = (tuple(params) if params and all(isinstance(p, Parameter) for p in params)
-             else resolve_parameters([str(p) for p in params], vehicle))
-    model = ParametricModel(vehicle, plist, s.formulation)  # type: ignore[arg-type]
+    if len(params) == 0:  # only the states, wind and bias: e.g. a validation log's wind
+        plist: tuple[Parameter, ...] = ()
+    elif all(isinstance(p, Parameter) for p in params):
+        plist = tuple(params)  # type: ignore[arg-type]
+    else:
+        plist = resolve_parameters([str(p) for p in params], vehicle)
+    model = ParametricModel(vehicle, plist, s.formulation)
     runner = SegmentRunner(model, compile=s.compile)
     problem = Problem(logs, model, runner, s.segment_s, s.wind)
     st = problem.initial_state(model.theta0)

@@ -43,7 +43,8 @@ from mpc_parafoil.measurements import measurement_model
 from mpc_parafoil.model import ParafoilModel, build_model
 from mpc_parafoil.vehicle import Vehicle
 
-__all__ = ["CHANNELS", "CHANNEL_UNITS", "NZ", "ParametricModel"]
+__all__ = ["CHANNELS", "CHANNEL_UNITS", "NZ", "ParametricModel", "theta_symbol"]
+
 
 Array = npt.NDArray[np.float64]
 #: Measured channels, in the order of the output Function (the log's columns).
@@ -53,6 +54,11 @@ CHANNEL_UNITS: tuple[str, ...] = ("m", "m", "m", "m/s", "m/s", "m/s", "rad", "ra
                                   "rad/s", "rad/s", "rad/s", "m/s")
 NZ = 14  # the 12 rigid-body states and the two brake deflections
 _CHECK_TOL = 1e-9
+
+
+def theta_symbol(n: int) -> ca.SX:
+    """The parameter symbol (an empty column when nothing is estimated)."""
+    return ca.SX.sym("theta", n) if n else ca.SX(0, 1)
 
 
 def _move(p: Parameter, value: float) -> float:
@@ -129,7 +135,7 @@ class ParametricModel:
         from mpc_parafoil.dynamics.rigid6 import mass_matrix
 
         x, u, w = ca.SX.sym("x", 12), ca.SX.sym("u", 2), ca.SX.sym("wind", 3)
-        th = ca.SX.sym("theta", max(self.n_params, 1))[: self.n_params]
+        th = theta_symbol(self.n_params)
         f0 = self.base.dynamics(x, u, w)
         xdot = f0
         for i, delta, model in self._basis:
@@ -178,7 +184,7 @@ class ParametricModel:
     def _step_function(self) -> ca.Function:
         n = self.n_params
         z, cmd = ca.SX.sym("z", NZ), ca.SX.sym("cmd", 2)
-        th, w, dt = ca.SX.sym("theta", max(n, 1))[:n], ca.SX.sym("wind", 3), ca.SX.sym("dt")
+        th, w, dt = theta_symbol(n), ca.SX.sym("wind", 3), ca.SX.sym("dt")
         ua = self._actuator(z[12:14], cmd, th, dt)
         xa = self._rk4(ca.vertcat(z[:12], th), ua, w, dt)
         return ca.Function("ident_step", [z, cmd, th, w, dt], [ca.vertcat(xa[:12], ua)],

@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.identification.parametric import CHANNELS, NZ, ParametricModel
+from mpc_parafoil.identification.parametric import CHANNELS, NZ, ParametricModel, theta_symbol
 from mpc_parafoil.jit import CompileError, compiled
 
 __all__ = ["SegmentOutput", "SegmentRunner"]
@@ -78,7 +78,7 @@ class SegmentRunner:
         n = m.n_params
         z, S = ca.SX.sym("z", NZ), ca.SX.sym("S", NZ, self.nd)
         cmd, dt = ca.SX.sym("cmd", 2), ca.SX.sym("dt")
-        th, w = ca.SX.sym("theta", max(n, 1))[:n], ca.SX.sym("wind", 3)
+        th, w = theta_symbol(n), ca.SX.sym("wind", 3)
         zero = ca.SX.zeros(3)
         z1 = m.step(z, cmd, th, w, dt)
         y1 = m.output(z1, w, zero)
