@@ -85,7 +85,7 @@ class Problem:
     """Segments, log data and the index layout of the condensed unknowns.
 
     Reduced unknowns ``p = [theta | per log: wind (2, with wind="constant"), bias (3, when the
-    log has rates), first start state (14) | per segment: wind (3, with wind="segment")]``.
+    log has rates), first start state (12) | per segment: wind (3, with wind="segment")]``.
     """
 
     def __init__(self, logs: Sequence[FlightLogData], model: ParametricModel,
@@ -105,7 +105,9 @@ class Problem:
                 d["wind"], k = slice(k, k + 2), k + 2
             if any(log.has(c) for c in ("p", "q", "r")):
                 d["bias"], k = slice(k, k + 3), k + 3
-            d["z0"], k = slice(k, k + NZ), k + NZ
+            # the brake deflections of a log's first row are its commands (the actuator has
+            # settled before the log starts), so only the 12 rigid-body states are free there
+            d["z0"], k = slice(k, k + 12), k + 12
             self.index.append(d)
         self.seg_wind: list[slice | None] = []
         for seg in self.segments:
@@ -166,7 +168,7 @@ def evaluate(problem: Problem, st: GaussNewtonState, jacobian: bool) -> Evaluati
         idx = problem.index[seg.log]
         if s == problem.first[seg.log]:
             P = np.zeros((NZ, problem.n_reduced))
-            P[:, idx["z0"]] = np.eye(NZ)
+            P[:12, idx["z0"]] = np.eye(12)
             c = np.zeros(NZ)
         else:
             P, c = phi[-1], cvec[-1]
@@ -232,7 +234,7 @@ def apply_step(problem: Problem, st: GaussNewtonState, ev: Evaluation, dp: Array
     for s in range(len(problem.segments)):
         seg = problem.segments[s]
         if s == problem.first[seg.log]:
-            z0[s] += alpha * dp[problem.index[seg.log]["z0"]]
+            z0[s, :12] += alpha * dp[problem.index[seg.log]["z0"]]
         else:
             z0[s] += alpha * (ev.phi[s - 1] @ dp + ev.c[s - 1])
     return GaussNewtonState(theta=theta, wind=wind, bias=bias, z0=z0, sigma=st.sigma)

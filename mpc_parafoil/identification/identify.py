@@ -248,12 +248,23 @@ def _iterate(problem: Problem, st: GaussNewtonState, settings: IdentifySettings,
     return st, ev, it, status
 
 
+def _inverse(H: Array) -> Array:
+    """Inverse of an information matrix; unknowns without any information get infinite variance."""
+    d = np.sqrt(np.maximum(np.diag(H), 0.0))
+    live = d > 1e-10 * max(float(d.max()), 1e-300)
+    out = np.zeros_like(H)
+    sub = np.ix_(live, live)
+    out[sub] = np.linalg.pinv(H[sub])
+    out[~live, ~live] = np.inf
+    return out
+
+
 def _covariance(problem: Problem, ev: Evaluation) -> tuple[Array, Array]:
     """Parameter covariance and the one inflated by the residuals' autocorrelation."""
     assert ev.G is not None
     n = problem.model.n_params
     H = ev.G.T @ ev.G
-    cov = np.linalg.pinv(H)[:n, :n]
+    cov = _inverse(H)[:n, :n]
     # per channel, the factor 1 + 2 sum rho_k of the residual autocorrelation (Bartlett window)
     # inflates that channel's share of the information
     r = np.vstack(ev.residual)
@@ -330,18 +341,19 @@ def _result(problem: Problem, st: GaussNewtonState, ev: Evaluation, iterations: 
     # the corrected covariance: each channel's rows weighted down by its factor
     rows_ch = np.concatenate([np.nonzero(np.isfinite(r))[1] for r in ev.residual])
     Gc = ev.G / np.sqrt(factors[rows_ch])[:, None]
-    cov_c = np.linalg.pinv(Gc.T @ Gc)[:n, :n]
+    cov_c = _inverse(Gc.T @ Gc)[:n, :n]
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     std_c = np.sqrt(np.maximum(np.diag(cov_c), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(std, std)
+        corr = np.where(np.isfinite(cov), cov, 0.0) / np.outer(std, std)
+        np.fill_diagonal(corr, 1.0)
     corr = np.where(np.isfinite(corr), corr, 0.0)
-    H = ev.G.T @ ev.G
-    Hp = np.linalg.inv(np.linalg.pinv(H)[:n, :n]) if n else np.zeros((0, 0))
-    d = np.sqrt(np.abs(np.diag(Hp))) if n else np.zeros(0)
-    d[d == 0] = 1.0
-    eig = np.linalg.eigvalsh(Hp / np.outer(d, d)) if n else np.ones(1)
-    cond = float(eig.max() / eig.min()) if eig.min() > 0 else math.inf
+    live = np.isfinite(np.diag(cov))
+    if n and live.all():
+        eig = np.linalg.eigvalsh(corr)  # the information matrix scaled to unit diagonal
+        cond = float(eig.max() / eig.min()) if eig.min() > 0 else math.inf
+    else:
+        cond = math.inf
     warnings = []
     for i, p in enumerate(model.params):
         scale = max(abs(st.theta[i]), abs(model.theta0[i]), 1e-3)

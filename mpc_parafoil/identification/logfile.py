@@ -84,7 +84,7 @@ class FlightLogData:
         if back.size:
             k = back[0] + 1
             raise IdentificationError(f"FlightLogData: row {k + 1}, column 't': expected a time "
-                                      f"after {t[k - 1]!r} s, got {t[k]!r} s")
+                                      f"after {float(t[k - 1])!r} s, got {float(t[k])!r} s")
         if not np.all(np.isfinite(c)):
             k, j = np.argwhere(~np.isfinite(c))[0]
             raise IdentificationError(f"FlightLogData: row {k + 1}, column "
@@ -172,7 +172,7 @@ def read_log(path: str | Path) -> FlightLogData:
                                               "an empty cell")
                 continue
             data[r, j] = _cell(cell.strip(), line, r + 1, name)
-        t = data[r, header.index("t")]
+        t = float(data[r, header.index("t")])
         if not t > t_prev:
             raise IdentificationError(f"{p.name}: line {line} (row {r + 1}), column 't': "
                                       f"expected a time after {t_prev!r} s, got {t!r} s")

@@ -106,7 +106,7 @@ def initial_states(log: FlightLogData, rows: Sequence[int], wind: Array,
     act = Actuator(vehicle.actuator, float(np.median(np.diff(t))), log.commands[0])
     defl = np.empty((log.n, 2))
     defl[0] = act.u
-    for k in range(1, log.n):
+    for k in range(1, max(rows) + 1):
         defl[k] = act.step(log.commands[k - 1]).u
     Z = np.zeros((len(at), 14))
     for j, k in enumerate(rows):
