@@ -83,7 +83,7 @@ def test_parametric_dynamics_equal_build_model_of_the_moved_vehicle(base: Vehicl
 
 # ------------------------------------------------------------------ parameters
 def test_unknown_parameter_refused_with_the_valid_names(base: Vehicle) -> None:
-    with pytest.raises(IdentificationError, match="'CD_0'.*expected one of CL0, CL_alpha"):
+    with pytest.raises(IdentificationError, match=r"'CD_0'.*expected one of CL0, CL_alpha"):
         resolve_parameters(["CD0", "CD_0"], base)
     with pytest.raises(IdentificationError, match="once"):
         resolve_parameters(["CD0", "aero.CD0"], base)

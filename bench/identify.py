@@ -1,0 +1,78 @@
+"""Benchmark: identification of CD0, CL_ds, Cn_r, Cn_da from a 60 s log at 100 Hz; prints JSON.
+
+The truth is ``snowflake`` with those four coefficients moved by +25, -22, +30 and -25 %; the
+log is a doublet flight through the project's default sensors (``SensorSuite.default``) in light
+Dryden turbulence over a 3 m/s wind (``wind_from_spec``), seeded. Timed: :func:`identify` from the
+log in memory to the result, compilation of the model (``--cache`` decides whether it is cold)
+included. ``--wind segment`` (default) or ``constant``.
+
+    python bench/identify.py [--seed N] [--wind segment|constant] [--no-compile] [--cache DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--wind", default="segment", choices=("segment", "constant", "none"))
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--no-compile", action="store_true")
+    ap.add_argument("--cache", default=None, help="compile cache folder (default: a fresh one)")
+    args = ap.parse_args()
+    os.environ["MPC_PARAFOIL_CACHE"] = args.cache or tempfile.mkdtemp(prefix="ident_bench_")
+
+    from mpc_parafoil.identification import (
+        IdentifySettings, Maneuver, identify, maneuver_commands, resolve_parameters,
+        simulate_log,
+    )
+    from mpc_parafoil.identification.params import apply_parameters
+    from mpc_parafoil.sensors import SensorSuite
+    from mpc_parafoil.vehicle import load_vehicle
+    from mpc_parafoil.wind import wind_from_spec
+
+    names = ["CD0", "CL_ds", "Cn_r", "Cn_da"]
+    base = load_vehicle("snowflake")
+    ps = resolve_parameters(names, base)
+    truth = np.array([p.value(base) for p in ps]) * np.array([1.25, 0.78, 1.3, 0.75])
+    vehicle = apply_parameters(base, ps, truth)
+    wind = wind_from_spec(speed=3.0, from_deg=250.0, turbulence="light", seed=args.seed, dt=0.01,
+                          airspeed=7.0, duration=args.duration + 1.0, release_altitude=250.0,
+                          sink_rate=2.0)
+    m = Maneuver("doublets")
+    print("simulating the log", file=sys.stderr)
+    log, _ = simulate_log(vehicle, lambda t: maneuver_commands(m, t), args.duration, dt=0.01,
+                          wind=wind, sensors=SensorSuite.default(args.seed), altitude=250.0)
+    print("identifying", file=sys.stderr)
+    t0 = time.perf_counter()
+    res = identify([log], base, names,
+                   IdentifySettings(wind=args.wind, compile=not args.no_compile))
+    wall = time.perf_counter() - t0
+    out = {
+        "case": f"snowflake +-22..30 %, {args.duration:g} s doublets at 100 Hz, default sensors, "
+                f"light turbulence, seed {args.seed}, wind model {args.wind}",
+        "rows": log.n, "samples": res.samples, "wall_s": wall, "iterations": res.iterations,
+        "status": res.status, "compiled": res.trace["compiled"],
+        "estimates": {e.name: {"value": e.value, "truth": float(t), "initial": e.initial,
+                               "rel_error": (e.value - t) / t, "std": e.std,
+                               "std_corrected": e.std_corrected,
+                               "error_in_sigma": (e.value - t) / e.std_corrected}
+                      for e, t in zip(res.estimates, truth, strict=True)},
+        "wind_estimate": res.wind[0].tolist(), "warnings": list(res.warnings),
+        "condition_number": res.condition_number,
+    }
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
