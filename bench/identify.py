@@ -18,6 +18,11 @@ import sys
 import tempfile
 import time
 
+# One BLAS thread: the Gauss-Newton matrices have a few dozen columns, and on a shared, loaded
+# machine OpenBLAS's thread pool makes their products ~60x slower (measured: 0.87 s against
+# 0.015 s for a 9000 x 55 Gram matrix). Set before numpy is imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 
 
@@ -32,7 +37,11 @@ def main() -> int:
     os.environ["MPC_PARAFOIL_CACHE"] = args.cache or tempfile.mkdtemp(prefix="ident_bench_")
 
     from mpc_parafoil.identification import (
-        IdentifySettings, Maneuver, identify, maneuver_commands, resolve_parameters,
+        IdentifySettings,
+        Maneuver,
+        identify,
+        maneuver_commands,
+        resolve_parameters,
         simulate_log,
     )
     from mpc_parafoil.identification.params import apply_parameters

@@ -356,6 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     drp.add_argument("--out", type=Path, default=Path("results/drop"), metavar="DIR",
                      help="output folder (default results/drop)")
     drp.set_defaults(handler=commands.cmd_drop)
+    maneuver_command.extend_drop(drp)
 
     veh = sub.add_parser("vehicles", help="list the built-in vehicles",
                          description="List the built-in vehicles with their descriptions.")

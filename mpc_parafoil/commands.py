@@ -414,6 +414,9 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
     first = next(iter(results.values()))
     outputs = plot_drop({c: r.log for c, r in results.items()}, out, target=first.target,
                         path=first.plan.path)
+    if getattr(args, "flight_log", False):  # the identification log format
+        from mpc_parafoil.identification.simlog import write_drop_logs
+        outputs += write_drop_logs(results, out, args.seed)
     rows = []
     for c, r in results.items():
         row = {"controller": c, **r.metrics, "end_reason": r.log.end_reason}

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["extend_simulate", "run_maneuver"]
+__all__ = ["extend_drop", "extend_simulate", "run_maneuver"]
 
 PROG = "mpc-parafoil"
 
@@ -41,6 +41,13 @@ def extend_simulate(parser: argparse.ArgumentParser) -> None:
         return run_maneuver(args, argv)
 
     parser.set_defaults(handler=handler)
+
+
+def extend_drop(parser: argparse.ArgumentParser) -> None:
+    """Add ``--flight-log`` to the ``drop`` parser: also write each drop's log in the log format."""
+    parser.add_argument("--flight-log", action="store_true",
+                        help="also write flight_log_<controller>.csv, the true flight sampled "
+                             "through the default sensors, in the identification log format")
 
 
 def run_maneuver(args: argparse.Namespace, argv: Any) -> int:

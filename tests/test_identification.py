@@ -267,3 +267,19 @@ def test_maneuvers_stay_in_the_input_box_and_excite_both_axes(kind: str) -> None
     u = maneuver_commands(Maneuver(kind), t)
     assert np.all((u[:, 0] >= 0) & (u[:, 0] <= 1) & (np.abs(u[:, 1]) <= 1))
     assert np.ptp(u[:, 0]) > 0.3 and np.ptp(u[:, 1]) > 0.5
+
+
+def test_drop_logs_are_written_in_the_log_format(tmp_path: Path, base: Vehicle) -> None:
+    from types import SimpleNamespace
+
+    from mpc_parafoil.identification.simlog import write_drop_logs
+
+    traj = simulate(build_model(base), release_state(80.0), controls=(0.1, 0.2), t_final=3.0)
+    fake = SimpleNamespace(log=SimpleNamespace(t=traj.t, x=traj.x, u_cmd=traj.u))
+    (path,) = write_drop_logs({"lmpc": fake}, tmp_path, seed=1)
+    log = read_log(path)
+    np.testing.assert_array_equal(log.commands, traj.u)
+    gps = np.isfinite(log.channel("pN"))
+    # GPS noise of the default sensors (2 m horizontal) around the true track
+    err = log.channel("pN")[gps] - traj.x[gps, 0]
+    assert 0.5 < np.std(err) < 4.0

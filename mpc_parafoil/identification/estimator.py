@@ -176,7 +176,7 @@ def evaluate(problem: Problem, st: GaussNewtonState, jacobian: bool) -> Evaluati
         # dz0 = P dp + c; outputs: dy = Dz dz0 + Dth dth + Dw dw (+ bias)
         ok = np.isfinite(r)
         Dz = out.dy[:, :, :NZ]
-        G = np.einsum("lcz,zp->lcp", Dz, P)
+        G = (Dz.reshape(-1, NZ) @ P).reshape(Dz.shape[0], Dz.shape[1], -1)
         G[:, :, :n] += out.dy[:, :, NZ:NZ + n]
         ws = problem.seg_wind[s]
         nw = 0 if ws is None else ws.stop - ws.start
@@ -185,7 +185,7 @@ def evaluate(problem: Problem, st: GaussNewtonState, jacobian: bool) -> Evaluati
         if "bias" in idx:
             for j, ch in enumerate(_RATES):
                 G[:, ch, idx["bias"].start + j] += 1.0
-        e = r + np.einsum("lcz,z->lc", Dz, c)
+        e = r + Dz @ c
         G = G * w[None, :, None]
         e = e * w[None, :]
         blocks_G.append(G[ok])

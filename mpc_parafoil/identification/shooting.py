@@ -66,7 +66,9 @@ class SegmentRunner:
         sens, plain = self._row_functions()
         if compile:
             try:
-                sens, plain = compiled(sens, ("-O1",)), compiled(plain, ("-O1",))
+                # -O0: the straight-line code compiles in seconds (-O1 takes ~6x longer for a
+                # 2.5x faster row), and compilation dominates one identification
+                sens, plain = compiled(sens, ("-O0",)), compiled(plain, ("-O0",))
                 self.compiled_ok = True
             except CompileError:
                 self.compiled_ok = False
@@ -101,7 +103,12 @@ class SegmentRunner:
         key = (length, sens)
         if key not in self._cache:
             if sens:
-                f = self._sens_row.mapaccum(f"ident_seg_sens_{length}", length, [0, 1], [0, 1])
+                acc = self._sens_row.mapaccum(f"ident_seg_acc_{length}", length, [0, 1], [0, 1])
+                ins = [ca.MX.sym(acc.name_in(i), acc.size_in(i)) for i in range(acc.n_in())]
+                z, S, y, dy = acc(*ins)
+                # only the last sensitivity block leaves the Function (less to convert)
+                f = ca.Function(f"ident_seg_sens_{length}", ins, [z, S[:, -self.nd:], y, dy],
+                                acc.name_in(), ["z_rows", "S_end", "y", "dy"])
             else:
                 f = self._plain_row.mapaccum(f"ident_seg_{length}", length, [0], [0])
             self._cache[key] = f
@@ -136,7 +143,6 @@ class SegmentRunner:
         z = np.asarray(out[0]).T
         if not sens:
             return SegmentOutput(y=np.asarray(out[1]).T, z=z, dy=None, s_end=None)
-        S = np.asarray(out[1])
         y = np.asarray(out[2]).T
         dy = np.asarray(out[3]).reshape(NY, length, self.nd).transpose(1, 0, 2)
-        return SegmentOutput(y=y, z=z, dy=dy, s_end=S[:, -self.nd:])
+        return SegmentOutput(y=y, z=z, dy=dy, s_end=np.asarray(out[1]))

@@ -10,7 +10,8 @@ states of a guided drop (:class:`~mpc_parafoil.flight.FlightLog` ``t``, ``x``, `
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,14 +19,14 @@ import numpy.typing as npt
 
 from mpc_parafoil.actuator import Actuator
 from mpc_parafoil.errors import IdentificationError
-from mpc_parafoil.identification.logfile import FlightLogData
+from mpc_parafoil.identification.logfile import FlightLogData, write_log
 from mpc_parafoil.identification.parametric import CHANNELS
 from mpc_parafoil.model import build_model
 from mpc_parafoil.sensors import SensorSuite
 from mpc_parafoil.simulate import Simulator, release_state, wind_function
 from mpc_parafoil.vehicle import Vehicle
 
-__all__ = ["log_from_states", "simulate_log"]
+__all__ = ["log_from_states", "simulate_log", "write_drop_logs"]
 
 Array = npt.NDArray[np.float64]
 _SLOTS = {"gps_position": ("pN", "pE", "pU"), "gps_velocity": ("vN", "vE", "vU"),
@@ -136,3 +137,34 @@ def simulate_log(vehicle: Vehicle, commands: Callable[[Array], Array], duration:
     log = log_from_states(t, X, cmd, sensors, air, airspeed_sigma or 0.0,
                           np.random.default_rng(seed), name)
     return log, {"t": t, "x": X, "u": U, "wind": W}
+
+
+def write_drop_logs(results: Mapping[str, Any], folder: Path, seed: int) -> list[Path]:
+    """Write each guided drop's flight log (``flight_log_<controller>.csv``) in the log format.
+
+    The true plant-rate states of each :class:`~mpc_parafoil.drop.DropResult` are sampled through
+    the project's default sensors (``SensorSuite.default(seed)``) and logged with the commands
+    the autopilot gave.
+
+    Parameters
+    ----------
+    results : mapping controller -> DropResult
+        The flown drops.
+    folder : Path
+        Existing output folder.
+    seed : int
+        Seed of the sensors.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out = []
+    for name, result in results.items():
+        fl = result.log
+        log = log_from_states(np.asarray(fl.t), np.asarray(fl.x)[:, :12], np.asarray(fl.u_cmd),
+                              SensorSuite.default(seed), name=f"flight_log_{name}.csv")
+        out.append(write_log(folder / f"flight_log_{name}.csv", log,
+                             comment=f"guided drop, controller {name}, sensors seed {seed}"))
+    return out
