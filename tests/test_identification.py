@@ -283,3 +283,28 @@ def test_drop_logs_are_written_in_the_log_format(tmp_path: Path, base: Vehicle) 
     # GPS noise of the default sensors (2 m horizontal) around the true track
     err = log.channel("pN")[gps] - traj.x[gps, 0]
     assert 0.5 < np.std(err) < 4.0
+
+
+def test_cli_identify_json_and_vehicle_file(tmp_path: Path, base, capsys) -> None:
+    import json
+
+    from mpc_parafoil.cli import main
+
+    want = 0.75 * base.aero.Cn_da  # only Cn_da differs from the base
+    plant = apply_parameters(base, resolve_parameters(["Cn_da"], base), [want])
+    fit = write_log(tmp_path / "fit.csv", _log(plant, 12.0, None))
+    val = write_log(tmp_path / "val.csv", _log(plant, 8.0, None, maneuver=Maneuver("3211")))
+    out = tmp_path / "id.toml"
+    assert main(["identify", "--log", str(fit), "--validate", str(val), "--vehicle",
+                 "snowflake", "--params", "Cn_da", "--wind", "none", "--no-compile",
+                 "--out", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) >= {"estimates", "wind", "correlation", "fit", "validation", "iterations",
+                        "status"}
+    est = doc["estimates"]["Cn_da"]
+    assert est["value"] == pytest.approx(want, rel=1e-6)
+    assert est["initial"] == base.aero.Cn_da and est["std"] > 0.0
+    assert doc["fit"]["samples"] > 0 and doc["status"] == "converged"
+    # the identified vehicle re-flies the validation log (noise free) to within centimetres
+    assert doc["validation"]["val.csv"]["position_error_rms_m"] < 0.05
+    assert load_vehicle(out).aero.Cn_da == est["value"]

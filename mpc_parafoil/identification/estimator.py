@@ -197,7 +197,9 @@ def evaluate(problem: Problem, st: GaussNewtonState, jacobian: bool) -> Evaluati
             if ws is not None:
                 Pn[:, ws] += S[:, NZ + n:NZ + n + nw]
             phi.append(Pn)
-            cvec.append(S[:, :NZ] @ c + defects[-1])
+            d_s = defects[-1]
+            assert d_s is not None
+            cvec.append(S[:, :NZ] @ c + d_s)
         else:
             phi.append(P)
             cvec.append(c)

@@ -172,6 +172,7 @@ class ParametricModel:
         spec = self.vehicle.actuator
         target = ca.fmin(ca.fmax(cmd, ca.DM(self.base.input_lower)),
                          ca.DM(self.base.input_upper))
+        alpha: ca.SX | float
         if self._tau is not None:
             tau = th[self._tau]
             alpha = ca.if_else(tau > 0.0, 1.0 - ca.exp(-dt / ca.fmax(tau, 1e-12)), 1.0)

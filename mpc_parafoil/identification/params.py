@@ -13,6 +13,9 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+import numpy.typing as npt
+
 from mpc_parafoil.errors import IdentificationError
 from mpc_parafoil.vehicle import AeroCoefficients, Vehicle
 
@@ -121,7 +124,7 @@ def resolve_parameters(names: Sequence[str], vehicle: Vehicle) -> tuple[Paramete
 
 
 def apply_parameters(vehicle: Vehicle, params: Sequence[Parameter],
-                     values: Sequence[float] | Mapping[str, float]) -> Vehicle:
+                     values: Sequence[float] | npt.ArrayLike | Mapping[str, float]) -> Vehicle:
     """A copy of ``vehicle`` with the parameters set to ``values`` (validated by the schema).
 
     Parameters
@@ -141,7 +144,7 @@ def apply_parameters(vehicle: Vehicle, params: Sequence[Parameter],
     if isinstance(values, Mapping):
         vals = [float(values[p.name]) for p in params]
     else:
-        vals = [float(v) for v in values]
+        vals = [float(v) for v in np.asarray(values, dtype=float).ravel()]
     if len(vals) != len(params):
         raise IdentificationError(f"values: expected {len(params)}, got {len(vals)}")
     changes: dict[str, dict[str, float]] = {}

@@ -113,8 +113,8 @@ def simulate_log(vehicle: Vehicle, commands: Callable[[Array], Array], duration:
     if model.nx != 12:
         raise IdentificationError(f"formulation: expected a 12-state plant, got {formulation!r}")
     n = round(duration / dt) + 1
-    t = dt * np.arange(n)
-    cmd = np.asarray(commands(t), dtype=float)
+    t: Array = dt * np.arange(n, dtype=np.float64)
+    cmd: Array = np.asarray(commands(t), dtype=np.float64)
     w_fn, _ = wind_function(wind)
     x = release_state(altitude, heading_deg=heading_deg, wind=wind)
     sim = Simulator(model, dt)
