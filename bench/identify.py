@@ -4,7 +4,9 @@ The truth is ``snowflake`` with those four coefficients moved by +25, -22, +30 a
 log is a doublet flight through the project's default sensors (``SensorSuite.default``) in light
 Dryden turbulence over a 3 m/s wind (``wind_from_spec``), seeded. Timed: :func:`identify` from the
 log in memory to the result, compilation of the model (``--cache`` decides whether it is cold)
-included. ``--wind segment`` (default) or ``constant``.
+included. ``--wind segment`` (default) or ``constant``. Then a 40 s 3211 validation flight in
+another realisation of the turbulence is re-simulated open loop with the identified, the base and
+the true vehicle (position errors: what the turbulence alone leaves is the truth's).
 
     python bench/identify.py [--seed N] [--wind segment|constant] [--no-compile] [--cache DIR]
 """
@@ -79,6 +81,22 @@ def main() -> int:
         "wind_estimate": res.wind[0].tolist(), "warnings": list(res.warnings),
         "condition_number": res.condition_number,
     }
+    # validation: a 3211 flight of 40 s in another realisation of the same turbulence and wind,
+    # re-simulated open loop from its first row with the estimated mean wind
+    from mpc_parafoil.identification import resimulate
+
+    vwind = wind_from_spec(speed=3.0, from_deg=250.0, turbulence="light", seed=args.seed + 100,
+                           dt=0.01, airspeed=7.0, duration=41.0, release_altitude=250.0,
+                           sink_rate=2.0)
+    vlog, _ = simulate_log(vehicle, lambda t: maneuver_commands(Maneuver("3211"), t), 40.0,
+                           dt=0.01, wind=vwind, sensors=SensorSuite.default(args.seed + 100),
+                           altitude=250.0)
+    for label, v in (("identified", res.vehicle), ("base", base), ("truth", vehicle)):
+        err = resimulate(v, vlog, res.wind[0])[:, :3] - vlog.y[:, :3]
+        pos = np.sqrt(np.sum(err**2, axis=1))
+        pos = pos[np.isfinite(pos)]
+        out[f"validation_{label}"] = {"position_error_rms_m": float(np.sqrt(np.mean(pos**2))),
+                                      "position_error_final_m": float(pos[-1])}
     print(json.dumps(out, indent=2))
     return 0
 
