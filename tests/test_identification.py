@@ -186,12 +186,14 @@ def test_parameter_the_log_does_not_excite_is_flagged(base, truth) -> None:
 @pytest.mark.slow
 def test_intervals_cover_the_spread_over_seeds(base, truth) -> None:
     """Over seeds, the errors divided by their standard deviations behave like N(0, 1)."""
+    names = ["CD0", "Cn_da"]
+    wanted = truth[1][[0, 3]]
+    plant = apply_parameters(base, resolve_parameters(names, base), wanted)  # only these differ
     z = []
     for seed in range(8):
-        log = _log(truth[0], 30.0, SensorSuite.default(100 + seed),
-                   wind=np.array([1.0, -2.0, 0.0]))
-        res = identify([log], base, ["CD0", "Cn_da"], VM)
-        for e, want in zip(res.estimates, truth[1][[0, 3]], strict=True):
+        log = _log(plant, 30.0, SensorSuite.default(100 + seed), wind=np.array([1.0, -2.0, 0.0]))
+        res = identify([log], base, names, VM)
+        for e, want in zip(res.estimates, wanted, strict=True):
             z.append((e.value - want) / e.std_corrected)
     z = np.abs(np.array(z))
     assert np.mean(z <= 2.0) >= 0.75, z  # 95 % expected; 12 of 16 at least
@@ -305,6 +307,7 @@ def test_cli_identify_json_and_vehicle_file(tmp_path: Path, base, capsys) -> Non
     assert est["value"] == pytest.approx(want, rel=1e-6)
     assert est["initial"] == base.aero.Cn_da and est["std"] > 0.0
     assert doc["fit"]["samples"] > 0 and doc["status"] == "converged"
+    assert set(doc["fit"]["rms"]) >= {"pN", "psi", "r"} and len(doc["wind"]) == 3
     # the identified vehicle re-flies the validation log (noise free) to within centimetres
     assert doc["validation"]["val.csv"]["position_error_rms_m"] < 0.05
     assert load_vehicle(out).aero.Cn_da == est["value"]

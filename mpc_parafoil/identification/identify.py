@@ -157,6 +157,11 @@ class IdentificationResult:
     log_names: tuple[str, ...]
     trace: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def rms_all(self) -> dict[str, float]:
+        """RMS output error per channel over every log (SI units)."""
+        return dict(self.trace.get("rms_all", {}))
+
     def estimate(self, name: str) -> ParameterEstimate:
         """The estimate of one parameter by name."""
         for e in self.estimates:
@@ -178,7 +183,7 @@ class IdentificationResult:
                                                                   strict=True)},
             "correlation": self.correlation.tolist(),
             "condition_number": self.condition_number,
-            "fit": {"rms": self.rms, "samples": self.samples,
+            "fit": {"rms": self.rms_all, "rms_per_log": self.rms, "samples": self.samples,
                     "sigma": dict(zip(CHANNELS, self.sigma.tolist(), strict=True))},
             "iterations": self.iterations,
             "status": self.status,
@@ -199,6 +204,12 @@ def _rms(problem: Problem, ev: Evaluation) -> dict[str, dict[str, float]]:
                 vals[c] = float(np.sqrt(np.mean(col**2)))
         out[log.name] = vals
     return out
+
+
+def _rms_all(ev: Evaluation) -> dict[str, float]:
+    r = np.vstack(ev.residual)
+    return {c: float(np.sqrt(np.mean(r[np.isfinite(r[:, j]), j] ** 2)))
+            for j, c in enumerate(CHANNELS) if np.isfinite(r[:, j]).any()}
 
 
 def _iterate(problem: Problem, st: GaussNewtonState, settings: IdentifySettings,
@@ -381,7 +392,8 @@ def _result(problem: Problem, st: GaussNewtonState, ev: Evaluation, iterations: 
         log_names=tuple(log.name for log in problem.logs),
         trace={"compiled": problem.runner.compiled_ok, "segments": len(problem.segments),
                "correlation_factors": dict(zip(CHANNELS, factors.tolist(), strict=True)),
-               "states": st, "evaluation": ev, "problem": problem})
+               "states": st, "evaluation": ev, "problem": problem,
+               "rms_all": _rms_all(ev)})
 
 
 def resimulate(vehicle: Vehicle, log: FlightLogData, wind: Array | None = None,
