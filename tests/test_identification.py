@@ -311,3 +311,31 @@ def test_cli_identify_json_and_vehicle_file(tmp_path: Path, base, capsys) -> Non
     # the identified vehicle re-flies the validation log (noise free) to within centimetres
     assert doc["validation"]["val.csv"]["position_error_rms_m"] < 0.05
     assert load_vehicle(out).aero.Cn_da == est["value"]
+
+
+def test_segment_sensitivities_match_central_differences(base: Vehicle) -> None:
+    from mpc_parafoil.identification.shooting import SegmentRunner
+
+    pm = ParametricModel(base, resolve_parameters(["CD0", "Cn_r", "actuator.time_constant"],
+                                                  base))
+    runner = SegmentRunner(pm, compile=False)
+    L = 60
+    z0 = np.r_[release_state(100.0), 0.2, 0.0] + np.r_[np.zeros(6), 0.1, 0.2, 0.1, 0.05, 0.0,
+                                                      0.1, 0.0, 0.0]
+    t = 0.01 * np.arange(L)
+    cmd = np.column_stack([0.2 + 0.2 * (t > 0.2), 0.4 * (t > 0.1)])
+    dt, wind = np.full(L, 0.01), np.array([1.0, -0.5, 0.2])
+    out = runner.run(z0, cmd, dt, pm.theta0, wind, True)
+    args = np.r_[z0, pm.theta0, wind]
+    for j in (2, 5, 6, 11, 13, 14, 15, 16, 17, 19):  # states, parameters, wind
+        h = 1e-6 * max(1.0, abs(args[j]))
+        plus, minus = args.copy(), args.copy()
+        plus[j] += h
+        minus[j] -= h
+
+        def y(a: np.ndarray) -> np.ndarray:
+            return runner.run(a[:14], cmd, dt, a[14:17], a[17:], False).y
+
+        fd = (y(plus) - y(minus)) / (2 * h)
+        np.testing.assert_allclose(out.dy[:, :, j], fd, rtol=1e-5, atol=1e-6,
+                                   err_msg=f"d y / d argument {j}")
