@@ -339,3 +339,14 @@ def test_segment_sensitivities_match_central_differences(base: Vehicle) -> None:
         fd = (y(plus) - y(minus)) / (2 * h)
         np.testing.assert_allclose(out.dy[:, :, j], fd, rtol=1e-5, atol=1e-6,
                                    err_msg=f"d y / d argument {j}")
+
+
+def test_two_logs_share_the_coefficients_and_keep_their_own_winds(base, truth) -> None:
+    winds = (np.array([2.0, 0.0, 0.0]), np.array([-1.0, 1.5, 0.0]))
+    names = ["CD0", "Cn_da"]
+    plant = apply_parameters(base, resolve_parameters(names, base), truth[1][[0, 3]])
+    logs = [_log(plant, 8.0, None, wind=w, maneuver=Maneuver(k))
+            for w, k in zip(winds, ("doublets", "3211"), strict=True)]
+    res = identify(logs, base, names, VM)
+    np.testing.assert_allclose([e.value for e in res.estimates], truth[1][[0, 3]], rtol=1e-6)
+    np.testing.assert_allclose(res.wind, np.array(winds), atol=1e-6)
