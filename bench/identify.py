@@ -33,6 +33,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--wind", default="segment", choices=("segment", "constant", "none"))
     ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--segment", type=float, default=5.0, help="shooting segment length, s")
     ap.add_argument("--no-compile", action="store_true")
     ap.add_argument("--cache", default=None, help="compile cache folder (default: a fresh one)")
     args = ap.parse_args()
@@ -66,11 +67,13 @@ def main() -> int:
     print("identifying", file=sys.stderr)
     t0 = time.perf_counter()
     res = identify([log], base, names,
-                   IdentifySettings(wind=args.wind, compile=not args.no_compile))
+                   IdentifySettings(segment_s=args.segment, wind=args.wind,
+                                    compile=not args.no_compile))
     wall = time.perf_counter() - t0
     out = {
         "case": f"snowflake +-22..30 %, {args.duration:g} s doublets at 100 Hz, default sensors, "
-                f"light turbulence, seed {args.seed}, wind model {args.wind}",
+                f"light turbulence, seed {args.seed}, wind model {args.wind}, "
+                f"segments {args.segment:g} s",
         "rows": log.n, "samples": res.samples, "wall_s": wall, "iterations": res.iterations,
         "status": res.status, "compiled": res.trace["compiled"],
         "estimates": {e.name: {"value": e.value, "truth": float(t), "initial": e.initial,
