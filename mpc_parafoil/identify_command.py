@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shlex
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,9 +19,29 @@ import numpy as np
 
 from mpc_parafoil._argtypes import count
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "number", "run"]
 
 PROG = "mpc-parafoil"
+
+
+def number(what: str, low: float = 0.0, inclusive: bool = False) -> Callable[[str], float]:
+    """An argparse ``type`` accepting a finite number above ``low`` (or equal to it with
+    ``inclusive``); ``what`` names it in the messages."""
+
+    def convert(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number ({what}), got "
+                                             f"{text[:40]!r}") from None
+        if not (math.isfinite(value) and (value >= low if inclusive else value > low)):
+            sign = ">=" if inclusive else ">"
+            raise argparse.ArgumentTypeError(f"expected {what} {sign} {low:g}, got "
+                                             f"{text[:40]!r}")
+        return value
+
+    convert.__name__ = what
+    return convert
 
 
 def add_parser(subparsers: Any) -> None:
@@ -51,7 +73,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--wind", choices=WIND_MODELS, default="constant",
                    help="wind model: constant horizontal per log (default), constant 3-D per "
                         "segment (turbulent air), or none")
-    p.add_argument("--segment", type=float, default=5.0, metavar="S",
+    p.add_argument("--segment", type=number("segment length in s"), default=5.0, metavar="S",
                    help="shooting segment length, s (default 5)")
     p.add_argument("--max-iterations", type=count("iterations", 1), default=30, metavar="N",
                    help="Gauss-Newton iterations at most (default 30)")

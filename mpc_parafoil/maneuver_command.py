@@ -24,6 +24,7 @@ PROG = "mpc-parafoil"
 def extend_simulate(parser: argparse.ArgumentParser) -> None:
     """Add the manoeuvre options to the ``simulate`` parser and wrap its handler."""
     from mpc_parafoil.identification.maneuvers import MANEUVERS
+    from mpc_parafoil.identify_command import number
 
     parser.add_argument("--maneuver", choices=MANEUVERS, default=None,
                         help="fly an excitation manoeuvre instead of constant inputs and write "
@@ -31,7 +32,8 @@ def extend_simulate(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sensors", choices=("default", "perfect"), default="default",
                         help="with --maneuver: the project's sensor models, or exact values in "
                              "every row (default default)")
-    parser.add_argument("--airspeed-sigma", type=float, default=None, metavar="MS",
+    parser.add_argument("--airspeed-sigma", type=number("airspeed noise in m/s", 0.0, True),
+                        default=None, metavar="MS",
                         help="with --maneuver: also log the canopy airspeed with this noise, m/s")
     original: Callable[..., int] = parser.get_default("handler")
 

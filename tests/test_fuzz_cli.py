@@ -61,6 +61,7 @@ def _base(command: tuple[str, ...], work: Path) -> list[str]:
                     "--out", out],
         ("drop",): ["drop", "--out", out],
         ("vehicles",): ["vehicles"],
+        ("identify",): ["identify", "--log", str(work / "log.csv"), "--params", "CD0"],
         ("codegen",): ["codegen", "lmpc", "--out", out],
         ("study", "run"): ["study", "run", str(work / "study.toml"), "--out", out],
         ("study", "replay"): ["study", "replay", str(work / "not_a_study_run"), "--drop", "0"],
