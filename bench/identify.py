@@ -34,6 +34,7 @@ def main() -> int:
     ap.add_argument("--wind", default="segment", choices=("segment", "constant", "none"))
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--segment", type=float, default=5.0, help="shooting segment length, s")
+    ap.add_argument("--maneuver", default="doublets", choices=("doublets", "3211", "sweep"))
     ap.add_argument("--no-compile", action="store_true")
     ap.add_argument("--cache", default=None, help="compile cache folder (default: a fresh one)")
     args = ap.parse_args()
@@ -60,7 +61,7 @@ def main() -> int:
     wind = wind_from_spec(speed=3.0, from_deg=250.0, turbulence="light", seed=args.seed, dt=0.01,
                           airspeed=7.0, duration=args.duration + 1.0, release_altitude=250.0,
                           sink_rate=2.0)
-    m = Maneuver("doublets")
+    m = Maneuver(args.maneuver)
     print("simulating the log", file=sys.stderr)
     log, _ = simulate_log(vehicle, lambda t: maneuver_commands(m, t), args.duration, dt=0.01,
                           wind=wind, sensors=SensorSuite.default(args.seed), altitude=250.0)
@@ -71,7 +72,8 @@ def main() -> int:
                                     compile=not args.no_compile))
     wall = time.perf_counter() - t0
     out = {
-        "case": f"snowflake +-22..30 %, {args.duration:g} s doublets at 100 Hz, default sensors, "
+        "case": f"snowflake +-22..30 %, {args.duration:g} s {args.maneuver} at 100 Hz, "
+                f"default sensors, "
                 f"light turbulence, seed {args.seed}, wind model {args.wind}, "
                 f"segments {args.segment:g} s",
         "rows": log.n, "samples": res.samples, "wall_s": wall, "iterations": res.iterations,
@@ -83,6 +85,7 @@ def main() -> int:
                       for e, t in zip(res.estimates, truth, strict=True)},
         "wind_estimate": res.wind[0].tolist(), "warnings": list(res.warnings),
         "condition_number": res.condition_number,
+        "correlation": res.correlation.tolist(),
     }
     # validation: a 3211 flight of 40 s in another realisation of the same turbulence and wind,
     # re-simulated open loop from its first row with the estimated mean wind
