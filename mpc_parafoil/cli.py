@@ -48,7 +48,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from mpc_parafoil import __version__
+from mpc_parafoil import __version__, identify_command, maneuver_command
 from mpc_parafoil._argtypes import (
     EXIT_BROKEN_PIPE,
     EXIT_ERROR,
@@ -257,6 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR",
                      help="output folder (default results/simulate)")
     sim.set_defaults(handler=_command("cmd_simulate"))
+    maneuver_command.extend_simulate(sim)
 
     trm = sub.add_parser("trim", help="steady glide or steady turn",
                          description="Steady glide (delta_a = 0) or steady turn in still air.")
@@ -378,6 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
     drp.add_argument("--out", type=Path, default=Path("results/drop"), metavar="DIR",
                      help="output folder (default results/drop)")
     drp.set_defaults(handler=_command("cmd_drop"))
+    maneuver_command.extend_drop(drp)
 
     veh = sub.add_parser("vehicles", help="list the built-in vehicles",
                          description="List the built-in vehicles with their descriptions.")
@@ -387,6 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     codegen_command.add_parser(sub)
     study_command.add_parser(sub)
+    identify_command.add_parser(sub)
     return parser
 
 

@@ -57,3 +57,7 @@ class VehicleWarning(UserWarning):
 
 class SettingsError(MpcParafoilError, ValueError):
     """A controller or planner settings file (TOML, ``--settings``) is malformed."""
+
+
+class IdentificationError(MpcParafoilError, ValueError):
+    """A flight log, a parameter list or an identification request is malformed."""
