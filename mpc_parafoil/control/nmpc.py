@@ -70,6 +70,7 @@ import osqp
 import scipy.sparse as sp
 
 from mpc_parafoil._checks import is_finite, is_integer, short_repr
+from mpc_parafoil.collocation import CollocationSettings, collocation_interval
 from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.errors import SolverError
@@ -87,6 +88,7 @@ AUTO_MARGIN = 0.85  # automatic sub-steps: at most this fraction of the model's 
 H_MAX = 1.0  # SQP line search: largest infeasibility (L1 of defects and violations) accepted
 GAMMA = 1e-5  # SQP line search: sufficient-decrease margin of the filter test
 Solver = Literal["rti", "sqp", "ipopt"]
+INTEGRATORS: dict[str, int] = {"rk4": 0, "radau2": 2, "radau3": 3}  # name: collocation stages
 
 _OSQP_OK = {"solved": SolveStatus.SOLVED, "solved inaccurate": SolveStatus.SOLVED_INACCURATE}
 _OSQP_STATUS = {"maximum iterations reached": SolveStatus.MAX_ITER,
@@ -111,7 +113,19 @@ class NMPCSettings:
         controller computes that limit from the modes of the model's trims in the brake box
         (:func:`~mpc_parafoil.stiffness.rk4_step_limit`; for warg-2006 the yaw damping,
         119 1/s in the tightest turn without symmetric brake, limits the step to 23.3 ms) and
-        rejects a set value beyond it.
+        rejects a set value beyond it. Used by ``integrator="rk4"`` only.
+    integrator : {"rk4", "radau2", "radau3"}
+        The shooting interval: ``rk4`` (default) the RK4 sub-steps above with exact
+        sensitivities; ``radau2`` / ``radau3`` Radau IIA collocation with 2 / 3 stages
+        (:mod:`mpc_parafoil.collocation`: L-stable, so the interval needs no stability
+        sub-steps), stage equations solved by ``newton_iterations`` Newton iterations from the
+        explicit predictor, sensitivities by the implicit function theorem.
+    integrator_steps : int
+        Collocation steps per interval (``radau*`` only; ``>= 1``).
+    newton_iterations : int
+        Newton iterations per collocation step (``radau*`` only; ``>= 1``). The default 5 is
+        the fewest whose 5 s prediction error equals the converged one on warg-2006 from the
+        explicit predictor (``bench/implicit.py``, ``newton_sweep``).
     q_along, q_cross, q_alt : float
         Weights on the along-track, cross-track and altitude position errors, 1/m^2.
     q_heading : float
@@ -172,6 +186,9 @@ class NMPCSettings:
     dt: float = 0.25
     horizon: int = 20
     substeps: int = 0
+    integrator: Literal["rk4", "radau2", "radau3"] = "rk4"
+    integrator_steps: int = 1
+    newton_iterations: int = 5
     q_along: float = 0.01
     q_cross: float = 0.05
     q_alt: float = 0.3
@@ -204,11 +221,14 @@ class NMPCSettings:
     compile: bool = True
 
     def __post_init__(self) -> None:
-        ints = ("horizon", "substeps", "max_iter", "qp_max_iter")
+        ints = ("horizon", "substeps", "integrator_steps", "newton_iterations", "max_iter",
+                "qp_max_iter")
         checks: dict[str, tuple[str, Callable[[Any], bool]]] = {
             "dt": ("> 0 s", lambda v: v > 0.0), "horizon": (f"an integer in [1, {MAX_HORIZON}]",
                                                      lambda v: 1 <= v <= MAX_HORIZON),
             "substeps": ("an integer >= 0", lambda v: v >= 0),
+            "integrator_steps": ("an integer >= 1", lambda v: v >= 1),
+            "newton_iterations": ("an integer >= 1", lambda v: v >= 1),
             "q_along": (">= 0", lambda v: v >= 0), "q_cross": (">= 0", lambda v: v >= 0),
             "q_alt": (">= 0", lambda v: v >= 0), "q_heading": (">= 0", lambda v: v >= 0),
             "r_ds": ("> 0", lambda v: v > 0), "r_da": (">= 0", lambda v: v >= 0),
@@ -243,6 +263,9 @@ class NMPCSettings:
                 self.heading_error not in ("course", "heading"):
             raise SolverError(f"NMPCSettings.heading_error: expected 'course' or 'heading', "
                               f"got {short_repr(self.heading_error)}")
+        if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
+            raise SolverError(f"NMPCSettings.integrator: expected one of {list(INTEGRATORS)}, "
+                              f"got {short_repr(self.integrator)}")
         if not isinstance(self.solver, str) or self.solver not in ("rti", "sqp", "ipopt"):
             raise SolverError(f"NMPCSettings.solver: expected 'rti', 'sqp' or 'ipopt', "
                               f"got {short_repr(self.solver)}")
@@ -320,13 +343,14 @@ class NonlinearMPC:
     step_limit : StepLimit
         The model's RK4 stability limit over :meth:`NMPCSettings.trim_brakes`.
     substeps : int
-        RK4 sub-steps per interval in use (:func:`stable_substeps`).
+        RK4 sub-steps per interval in use (:func:`stable_substeps`); 0 with a collocation
+        ``integrator``.
 
     Raises
     ------
     SolverError
-        If the model is not 12 states and 2 inputs, or the set sub-step exceeds
-        ``step_limit``.
+        If the model is not 12 states and 2 inputs, or (``integrator="rk4"``) the set sub-step
+        exceeds ``step_limit``.
     """
 
     def __init__(self, model: ParafoilModel, settings: NMPCSettings | None = None) -> None:
@@ -336,7 +360,8 @@ class NonlinearMPC:
         self.model = model
         self.settings = s = settings or NMPCSettings()
         self.step_limit = rk4_step_limit(model, s.trim_brakes())
-        self.substeps = stable_substeps(s, self.step_limit, model.vehicle.name)
+        self.substeps = (stable_substeps(s, self.step_limit, model.vehicle.name)
+                         if s.integrator == "rk4" else 0)
         N = s.horizon
         self.nw = NX * (N + 1) + NU * N + 2 * N
         self.np_ = NX + 3 * N + N + N + 3 + NU + 1
@@ -349,8 +374,14 @@ class NonlinearMPC:
 
     # ------------------------------------------------------------------ problem
     def _interval(self) -> tuple[ca.Function, ca.Function]:
-        """``F(x, u, wind) -> xf`` and ``FJ(x, u, wind) -> (xf, A, B)`` over one interval."""
+        """``F(x, u, wind) -> xf`` and ``FJ(x, u, wind) -> (xf, A, B)`` over one interval:
+        RK4 sub-steps, or Radau IIA collocation (``settings.integrator``)."""
         s, f = self.settings, self.model.dynamics
+        if s.integrator != "rk4":
+            irk = collocation_interval(f, s.dt, CollocationSettings(
+                "radau", INTEGRATORS[s.integrator], s.integrator_steps, s.newton_iterations),
+                name="nmpc")
+            return irk.cold, irk.cold_jacobian
         h = s.dt / self.substeps
         x, u, wd = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("wind", 3)
         k1 = f(x, u, wd)
