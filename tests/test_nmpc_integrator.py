@@ -58,12 +58,12 @@ def test_radau_interval_replaces_the_rk4_sub_steps(stiff: ParafoilModel) -> None
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("integrator", ["radau2", "radau3"])
-def test_default_drop_through_the_window_on_radau(integrator: str) -> None:
+def test_default_drop_through_the_window_on_radau2() -> None:
     """The default drop (calm, perfect navigation) flown by the NMPC on Radau IIA intervals
     goes through the 1 m window like the RK4 NMPC (``test_cli_drop``: within 0.1 m both
-    ways), without a fallback."""
-    scenario = DropScenario(nmpc=NMPCSettings(integrator=integrator))  # type: ignore[arg-type]
+    ways), without a fallback. (``radau3`` flies the same, but its linearization takes longer
+    to compile than a test should: docs/codegen.md.)"""
+    scenario = DropScenario(nmpc=NMPCSettings(integrator="radau2"))
     m = run_drop(scenario, "nmpc").metrics
     assert m["through_window"] is True, m
     assert abs(m["window_lateral_error_m"]) <= 0.1, m

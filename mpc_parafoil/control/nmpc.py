@@ -124,8 +124,9 @@ class NMPCSettings:
         Collocation steps per interval (``radau*`` only; ``>= 1``).
     newton_iterations : int
         Newton iterations per collocation step (``radau*`` only; ``>= 1``). The default 5 is
-        the fewest whose 5 s prediction error equals the converged one on warg-2006 from the
-        explicit predictor (``bench/implicit.py``, ``newton_sweep``).
+        the fewest whose median 5 s prediction error on warg-2006 from the explicit predictor
+        is within 10 % of the converged one (``bench/implicit.py``, ``newton_sweep``; with one
+        0.25 s step a violent transient can still defeat Newton: ``integrator_steps = 2``).
     q_along, q_cross, q_alt : float
         Weights on the along-track, cross-track and altitude position errors, 1/m^2.
     q_heading : float
