@@ -212,6 +212,8 @@ NMPC = Spec(NMPCSettings, SolverError, {
     "dt": pos(2.0), "horizon": integer(1, 200),
     "substeps": Field(st.one_of(st.just(0), st.integers(10, 100)), _NOT_AN_INT,
                       st.one_of(st.integers(-100, -1), st.integers(1, 9))),
+    "integrator": choice("rk4", "radau2", "radau3"),
+    "integrator_steps": integer(1, 10**8), "newton_iterations": integer(1, 10**8),
     "q_along": nonneg(), "q_cross": nonneg(), "q_alt": nonneg(), "q_heading": nonneg(),
     "heading_error": choice("course", "heading"),
     "r_ds": pos(), "r_da": nonneg(), "r_rate_ds": nonneg(), "r_rate_da": nonneg(),
