@@ -197,6 +197,33 @@ def _damping(mpc: NonlinearMPC, lam: complex) -> dict[str, float]:
     return out
 
 
+def _case_rows(labels: list[str], ops: dict[str, Any], med: dict[str, float],
+               acc: dict[str, Any], damping: dict[str, float], substeps: int, N: int
+               ) -> dict[str, Any]:
+    """The JSON rows of the cases from the measured instructions, times and errors."""
+    cases: dict[str, Any] = {}
+    for label in labels:
+        c: dict[str, Any] = {
+            "instructions_per_interval": ops[label],
+            "horizon_intervals_us": float(f"{med[label]:.4g}"),
+            "us_per_interval": float(f"{med[label] / N:.3g}"),
+            "position_error_over_horizon": acc[label],
+            "yaw_mode_damping_per_interval": damping[label]}
+        if label == "rk4":
+            c["substeps"] = substeps
+        else:
+            scheme, s, steps, newton = dict(CASES)[label]
+            warm = {"newton_iterations": WARM_ITERATIONS,
+                    "instructions_per_interval": ops[label + "_warm"],
+                    "horizon_intervals_us": float(f"{med[label + '_warm']:.4g}")}
+            c.update({"scheme": scheme, "stages": s, "steps": steps, "newton_iterations_cold":
+                      newton, "position_error_converged": acc[label + "_converged"],
+                      "newton_sweep": {str(n): acc[f"{label}_n{n}"] for n in SWEEP},
+                      "warm_start": warm})
+        cases[label] = c
+    return cases
+
+
 def _vehicle(name: str, rounds: int, sequences: int, log: Any) -> dict[str, Any]:
     """Every measurement on one vehicle."""
     model = build_model(load_vehicle(name), "rigid6")
@@ -253,25 +280,7 @@ def _vehicle(name: str, rounds: int, sequences: int, log: Any) -> dict[str, Any]
             steppers[f"{label}_n{n}"] = collocation_interval(model.dynamics, dt, st).cold
     acc = _prediction_errors(steppers, reference, np.asarray(tp.x, dtype=float), seqs)
     damping = _damping(mpc, lim.eigenvalue)
-    cases: dict[str, Any] = {}
-    for label in fns:
-        c: dict[str, Any] = {
-            "instructions_per_interval": ops[label],
-            "horizon_intervals_us": float(f"{med[label]:.4g}"),
-            "us_per_interval": float(f"{med[label] / N:.3g}"),
-            "position_error_over_horizon": acc[label],
-            "yaw_mode_damping_per_interval": damping[label]}
-        if label == "rk4":
-            c["substeps"] = mpc.substeps
-        else:
-            scheme, s, steps, newton = dict(CASES)[label]
-            c.update({"scheme": scheme, "stages": s, "steps": steps, "newton_iterations_cold":
-                      newton, "position_error_converged": acc[label + "_converged"],
-                      "newton_sweep": {str(n): acc[f"{label}_n{n}"] for n in SWEEP},
-                      "warm_start": {"newton_iterations": WARM_ITERATIONS,
-                                     "instructions_per_interval": ops[label + "_warm"],
-                                     "horizon_intervals_us": float(f"{med[label + '_warm']:.4g}")}})
-        cases[label] = c
+    cases = _case_rows(list(fns), ops, med, acc, damping, mpc.substeps, N)
     solve = {k[6:]: {"instructions": ops.get(k), "us": float(f"{med[k]:.3g}")}
              for k in timers if k.startswith("solve_")}
     return {

@@ -19,8 +19,9 @@ stage Jacobian
 
 warm-started from stages given by the caller (the converged stages of the previous call are an
 output, so an SQP iteration can start from those of the previous iteration). The sensitivities of
-the end state follow from the implicit function theorem at the last Newton iterate, with the
-factorization of that iteration's stage Jacobian (no differentiation through the Newton loop):
+the end state follow from the implicit function theorem, with the factorization of the last
+Newton iteration's stage Jacobian (at the stages that iteration started from, which equal the
+returned ones once Newton has converged; no differentiation through the Newton loop):
 
 .. math::
     \\frac{\\partial K}{\\partial (x, u)} = \\Big(\\frac{\\partial G}{\\partial K}\\Big)^{-1}
