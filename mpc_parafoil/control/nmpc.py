@@ -123,10 +123,10 @@ class NMPCSettings:
     integrator_steps : int
         Collocation steps per interval (``radau*`` only; ``>= 1``).
     newton_iterations : int
-        Newton iterations per collocation step (``radau*`` only; ``>= 1``). The default 5 is
-        the fewest whose median 5 s prediction error on warg-2006 from the explicit predictor
-        is within 10 % of the converged one (``bench/implicit.py``, ``newton_sweep``; with one
-        0.25 s step a violent transient can still defeat Newton: ``integrator_steps = 2``).
+        Newton iterations per collocation step (``radau*`` only; ``>= 1``). Default 5: from the
+        explicit predictor, fewer let more of the 5 s rollouts of ``bench/implicit.py``
+        diverge (``newton_sweep``: 17, 3, 2 of 30 at 3, 4, 5 iterations with one 0.25 s step
+        on warg-2006; none at 4 or 5 with ``integrator_steps = 2``).
     q_along, q_cross, q_alt : float
         Weights on the along-track, cross-track and altitude position errors, 1/m^2.
     q_heading : float
