@@ -36,7 +36,7 @@ def run(ctrl: PolePlacement, sim: Simulator, x0: np.ndarray, alpha_ref: float, p
     a.append(z[2])
     p.append(z[5])
     for k in range(round(t_end / ctrl.settings.dt)):
-        res = ctrl.step(x, alpha_ref, psi_ref)
+        res = ctrl.solve(x, alpha_ref, psi_ref)
         for _ in range(hold):
             x = sim.step(x, res.u, np.zeros(3))
         z = wind_axes_state(x)

@@ -20,7 +20,14 @@ from typing import Any, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.control.base import Fallback, SolveStatus, StepResult
+from mpc_parafoil.control.base import (
+    AttitudeReference,
+    Fallback,
+    LateralReference,
+    PathReference,
+    SolveStatus,
+    StepResult,
+)
 from mpc_parafoil.control.glide import GlideSlopeHold, GlideSlopeSettings
 from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
@@ -215,7 +222,7 @@ class MPCAutopilot:
                                         self.horizontal_airspeed)
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
-        lat = self.mpc.solve(estimate.x[[3, 5, 9, 11]], ref.heading, float(self._u_prev[1]))
+        lat = self.mpc.step(t, estimate, LateralReference(ref.heading, float(self._u_prev[1])))
         if self.glide_mode == "energy":
             lon = self._energy_brake(cmd, estimate)
         else:
@@ -309,7 +316,7 @@ class PolePlacementAutopilot:
                                 f"{cmd.ground_speed}")
         g_air = cmd.glide_ratio * self.horizontal_airspeed / cmd.ground_speed
         alpha_ref = self.alpha_reference(g_air)
-        res: StepResult = self.pp.step(estimate.x, alpha_ref, cmd.heading, wind=estimate.wind)
+        res = self.pp.step(t, estimate, AttitudeReference(alpha_ref, cmd.heading))
         self._last_brake = float(res.u[0])
         return AutopilotOutput(
             command=np.asarray(res.u, float), lateral=res, longitudinal=res,
@@ -398,8 +405,8 @@ class NMPCAutopilot:
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
         angles = head.track if s.heading_error == "course" else head.heading
-        res = self.nmpc.solve(estimate.x, pos.positions, angles, estimate.wind,
-                              self._u_prev, ref_tracks=pos.track, ds_ref=ds_ref)
+        res = self.nmpc.step(t, estimate, PathReference(pos.positions, angles, pos.track,
+                                                        self._u_prev, ds_ref))
         res.info["feedforward_brake"] = ds_ref
         u = np.asarray(res.u, dtype=float).ravel()
         self._u_prev = u

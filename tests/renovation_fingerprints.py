@@ -3,9 +3,9 @@
 A restructuring of the package (controller contract, model layer, flight loop, plots) must not
 change a single number. This module flies a few seeded drops, runs the controllers on seeded
 rows and generates the C libraries, and reduces each to a compact fingerprint: SHA-256 of the
-raw bytes of every logged array (wall-clock solve times excluded), the final state and the metrics as
-``float.hex`` strings, and the SHA-256 of every generated file (without
-OSQP's generation date line).
+raw bytes of every logged array (wall-clock solve times excluded), the final state and the
+metrics as ``float.hex`` strings, and the SHA-256 of every generated file (without OSQP's
+generation date line).
 
 The vehicle is ``warg-2006-seed-inertia`` (a frozen copy of today's default), so that changes of
 the default vehicle's data do not move the fingerprints.

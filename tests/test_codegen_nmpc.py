@@ -98,18 +98,15 @@ def test_c_library_needs_only_libc_libm_and_never_allocates(report: dict[str, ob
 
 
 def test_generated_guess_is_the_controllers(mpc: NonlinearMPC) -> None:
-    """The cold and shifted initial guesses of the C are NonlinearMPC._initial_guess's."""
+    """The cold and shifted initial guesses of the C are NonlinearMPC.initial_guess's."""
     cold, shift = gen._guess_functions(mpc)
     rows = gen.sample_rows(mpc, 2, seed=5)
     p = rows[0]
-    mpc._w = None
-    assert_allclose(np.asarray(cold(p)).ravel(), mpc._initial_guess(p, True), atol=1e-12,
+    assert_allclose(np.asarray(cold(p)).ravel(), mpc.initial_guess(p, None), atol=1e-12,
                     err_msg="cold guess")
     w = np.asarray(cold(p)).ravel() + 0.01
-    mpc._w = w.copy()
-    assert_allclose(np.asarray(shift(w, p)).ravel(), mpc._initial_guess(p, True), atol=1e-12,
-                    err_msg="shifted guess")
-    mpc.reset()
+    assert_allclose(np.asarray(shift(w, p)).ravel(), mpc.initial_guess(p, w.copy()),
+                    atol=1e-12, err_msg="shifted guess")
 
 
 def _defines(header: Path) -> dict[str, str]:

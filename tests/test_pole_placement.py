@@ -61,7 +61,7 @@ def run_loop(ctrl: PolePlacement, sim: Simulator, x0: np.ndarray, alpha_ref: flo
     x = np.array(x0, dtype=float)
     rows, raw, sat, xi = [], [], [], []
     for k in range(round(t_end / ctrl.settings.dt)):
-        res = ctrl.step(x, alpha_ref, psi_ref)
+        res = ctrl.solve(x, alpha_ref, psi_ref)
         for _ in range(hold):
             x = sim.step(x, res.u, np.zeros(3))
         z = wind_axes_state(x)
@@ -176,18 +176,18 @@ def test_wind_is_removed_before_the_law(controller, glide) -> None:
     x = glide.x.copy()
     x[6:9] += np.asarray(dcm_body_from_ned(*x[3:6]), dtype=float) @ (wind * [1.0, 1.0, -1.0])
     controller.reset()
-    res = controller.step(x, controller.linear.x0[2], 0.0, wind=wind)
+    res = controller.solve(x, controller.linear.x0[2], 0.0, wind=wind)
     assert_allclose(res.u, controller.linear.u0, atol=1e-9, err_msg="u at the trim in wind")
     controller.reset()
-    res = controller.step(x, controller.linear.x0[2], 0.0)
+    res = controller.solve(x, controller.linear.x0[2], 0.0)
     assert np.max(np.abs(res.u - controller.linear.u0)) > 1e-2
 
 
 def test_heading_error_is_wrapped(rigid6, controller, glide) -> None:
-    e = [controller.step(glide.x, 0.37, ref).info["error"][1] for ref in (0.3, 0.3 + 2 * np.pi)]
+    e = [controller.solve(glide.x, 0.37, ref).info["error"][1] for ref in (0.3, 0.3 + 2 * np.pi)]
     assert_allclose(e[0], e[1], atol=1e-12, err_msg="wrapped heading error")
     raw = PolePlacement(rigid6, PolePlacementSettings(wrap_heading=False))
-    assert_allclose(raw.step(glide.x, 0.37, 0.3 + 2 * np.pi).info["error"][1], e[0] - 2 * np.pi,
+    assert_allclose(raw.solve(glide.x, 0.37, 0.3 + 2 * np.pi).info["error"][1], e[0] - 2 * np.pi,
                     atol=1e-12, err_msg="unwrapped heading error")
 
 
@@ -197,7 +197,7 @@ def test_step_result_and_reset(controller, glide, heading) -> None:
     x = glide.x.copy()
     x[5] = heading
     controller.reset()
-    res = controller.step(x, controller.linear.x0[2] + 0.05, heading + 0.2)
+    res = controller.solve(x, controller.linear.x0[2] + 0.05, heading + 0.2)
     assert res.status is SolveStatus.NOT_AN_OPTIMIZER
     assert res.plan.shape == (1, 2) and res.u.shape == (2,)
     assert_allclose(res.u, controller.linear.u0, atol=1e-12, err_msg="bumpless first step")
@@ -363,7 +363,7 @@ STEP_ERRORS = [
 def test_step_validation(controller, glide, changes, match) -> None:
     args = {"x": glide.x, "alpha_ref": 0.37, "psi_ref": 0.0, "wind": (0.0, 0.0, 0.0), **changes}
     with pytest.raises(SolverError, match=match):
-        controller.step(**args)
+        controller.solve(**args)
 
 
 @pytest.mark.parametrize("changes", [{"x": np.full(12, np.nan)}, {"alpha_ref": math.nan},
@@ -374,12 +374,12 @@ def test_non_finite_input_gives_the_counted_safe_command(controller, glide, chan
     integrators untouched, and the next finite step is the law's again."""
     controller.reset()
     args = {"x": glide.x, "alpha_ref": 0.37, "psi_ref": 0.0, "wind": (0.0, 0.0, 0.0)}
-    controller.step(**args)
+    controller.solve(**args)
     xi, before = controller.xi.copy(), controller.fallbacks
-    r = controller.step(**{**args, **changes})
+    r = controller.solve(**{**args, **changes})
     assert r.status is SolveStatus.FAILED and r.fallback is Fallback.SAFE_COMMAND
     assert_allclose(r.u, np.clip(controller.linear.u0, controller.u_lower, controller.u_upper))
     assert controller.fallbacks == before + 1 and r.info["reason"] == "non-finite input"
     assert_array_equal(controller.xi, xi)
-    ok = controller.step(**args)
+    ok = controller.solve(**args)
     assert ok.fallback is Fallback.NONE and ok.status is SolveStatus.NOT_AN_OPTIMIZER

@@ -38,7 +38,7 @@ def add_parser(subparsers: Any) -> None:
 
     Parameters
     ----------
-    subparsers : argparse._SubParsersAction
+    subparsers : argparse action
         The top-level parser's subcommands.
     """
     from mpc_parafoil.vehicle import DEFAULT_VEHICLE

@@ -28,8 +28,8 @@ import osqp
 import scipy.sparse as sp
 
 from mpc_parafoil.codegen.common import CodegenError, affine_map
-from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
-from mpc_parafoil.control.lmpc import _STATUS, NX, LinearMPC, LinearMPCSettings
+from mpc_parafoil.control.base import SolveStatus, StepResult, qp_status, shift_plan
+from mpc_parafoil.control.lmpc import NX, LateralStep, LinearMPC, LinearMPCSettings
 from mpc_parafoil.errors import SolverError
 
 __all__ = ["CondensedLinearMPC", "CondensedQP"]
@@ -64,9 +64,9 @@ class CondensedQP:
         s = mpc.settings
         N = s.horizon
         nv = NX + N + 1
-        P = mpc._P_full.toarray()
-        A = mpc.A.toarray()
-        nz, iu = P.shape[0], mpc._iu
+        P = mpc.problem.P.toarray()
+        A = mpc.problem.A.toarray()
+        nz, iu = P.shape[0], mpc.problem.input_offset
 
         def full(v: Array) -> Array:
             q, l, u = mpc.qp_vectors(v[:NX], v[NX:NX + N], float(v[-1]))
@@ -100,7 +100,7 @@ class CondensedQP:
         Pc = E.T @ P @ E
         self.P = sp.csc_matrix(np.triu(0.5 * (Pc + Pc.T)))
         self.A = sp.csc_matrix(Ain)
-        _, S = affine_map(mpc._shifted, nz, what="LinearMPC shift")
+        _, S = affine_map(mpc.shifted, nz, what="LinearMPC shift")
         self.shift = S[iu:]
         self.n, self.m, self.nz, self.nv = N, Ain.shape[0], nz, nv
         for arr in (*self.vectors, *self.expand, self.shift):
@@ -155,26 +155,34 @@ def embedded_settings(settings: LinearMPCSettings) -> dict[str, Any]:
             "check_termination": CHECK_TERMINATION}
 
 
-class CondensedLinearMPC:
+class CondensedLinearMPC(LateralStep):
     """The generated library's step in Python: the condensed QP on OSQP, embedded settings.
 
-    Same interface as :class:`LinearMPC` (``solve``, ``reset``, ``settings``, ``fallbacks``),
+    Same interface as :class:`LinearMPC` (``step``, ``solve``, ``reset``, ``settings``,
+    ``fallbacks``),
     so the autopilots can fly it; its commands equal the C library's to rounding.
 
     Parameters
     ----------
     mpc : LinearMPC
         The controller whose QP is condensed.
+
+    Attributes
+    ----------
+    qp : CondensedQP
+        The condensed QP.
+    solver : osqp.OSQP
+        Its OSQP solver with the embedded settings (the code generator emits it).
     """
 
     def __init__(self, mpc: LinearMPC) -> None:
         self.mpc = mpc
         self.settings = mpc.settings
         self.qp = qp = CondensedQP(mpc)
-        self._solver = osqp.OSQP()
+        self.solver = osqp.OSQP()
         q, l, u = qp.qp_vectors(np.zeros(qp.nv))
         try:
-            self._solver.setup(qp.P, q, qp.A, l, u, **embedded_settings(mpc.settings))
+            self.solver.setup(qp.P, q, qp.A, l, u, **embedded_settings(mpc.settings))
         except Exception as exc:  # OSQP raises its own exception types
             raise SolverError(f"OSQP setup: expected success, got {exc!r}") from exc
         self.fallbacks = 0
@@ -203,12 +211,12 @@ class CondensedLinearMPC:
             return self._fallback(SolveStatus.FAILED, t0, 0, {"reason": "non-finite input"})
         self.mpc.qp_vectors(x0, psi_ref, u_prev)  # the controller's own argument checks
         q, l, u = qp.qp_vectors(v)
-        self._solver.update(q=q, l=l, u=u)
+        self.solver.update(q=q, l=l, u=u)
         if self._z is not None:
-            self._solver.warm_start(x=qp.shift @ self._z)
-        res = self._solver.solve(raise_error=False)
+            self.solver.warm_start(x=qp.shift @ self._z)
+        res = self.solver.solve(raise_error=False)
         elapsed = time.perf_counter() - t0
-        status = _STATUS.get(res.info.status, SolveStatus.FAILED)
+        status = qp_status("osqp", res.info.status)
         if status in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE) and \
                 np.all(np.isfinite(res.x)):
             z = qp.full(v, np.asarray(res.x, dtype=float))
@@ -240,4 +248,4 @@ class CondensedLinearMPC:
         """Forget the warm start (primal and dual iterates set to zero) and the stored plan."""
         self._z = None
         self._plan = None
-        self._solver.warm_start(x=np.zeros(self.qp.n), y=np.zeros(self.qp.m))
+        self.solver.warm_start(x=np.zeros(self.qp.n), y=np.zeros(self.qp.m))

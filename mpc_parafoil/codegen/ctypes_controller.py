@@ -32,8 +32,8 @@ from mpc_parafoil.codegen.common import (
     GeneratedLibrary,
 )
 from mpc_parafoil.control.base import Fallback, SolveStatus, StepResult
-from mpc_parafoil.control.lmpc import LinearMPCSettings
-from mpc_parafoil.control.nmpc import NMPCSettings
+from mpc_parafoil.control.lmpc import LateralStep, LinearMPCSettings
+from mpc_parafoil.control.nmpc import NMPCSettings, PathStep
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import ParafoilModel
 
@@ -116,7 +116,7 @@ def _settings(cls: Any, lib: GeneratedLibrary) -> Any:
     return cls(**{k: v for k, v in lib.settings.items() if k in names})
 
 
-class CLinearMPC:
+class CLinearMPC(LateralStep):
     """The generated heading MPC ``pf_lmpc`` with the interface of :class:`LinearMPC`.
 
     Parameters
@@ -185,7 +185,7 @@ class CLinearMPC:
         self._c.reset()
 
 
-class CNonlinearMPC:
+class CNonlinearMPC(PathStep):
     """The generated real-time-iteration NMPC ``pf_nmpc`` with the interface of
     :class:`NonlinearMPC` (its ``"rti"`` solver).
 

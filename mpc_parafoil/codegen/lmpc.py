@@ -311,7 +311,7 @@ def generate(mpc: LinearMPC, folder: Path, vehicle: str = "") -> GeneratedLibrar
     folder.mkdir(parents=True, exist_ok=True)
     twin = CondensedLinearMPC(mpc)
     try:
-        twin._solver.codegen(str(osqp_dir), parameters="vectors", extension_name=None,
+        twin.solver.codegen(str(osqp_dir), parameters="vectors", extension_name=None,
                              prefix=PREFIX, force_rewrite=True)
     except Exception as exc:  # OSQP asserts and raises its own types
         raise CodegenError(f"OSQP codegen into {osqp_dir}: expected success, got {exc!r}"

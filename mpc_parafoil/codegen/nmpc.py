@@ -13,10 +13,11 @@ or fall back. The C for
   (``qp_solver="osqp"``: ``f, grad, g, c, Px, Ax``);
 * ``pf_nmpc_defects(w, p) -> g``: its ``nmpc_defects`` (the primal residual after the step);
 * ``pf_nmpc_cold(p) -> w`` and ``pf_nmpc_shift(w, p) -> w``: the initial guesses, built from
-  its ``nmpc_rollout`` and interval function ``F`` and checked against its ``_initial_guess``
+  its ``rollout`` and ``interval`` Functions and checked against its ``initial_guess``
 
-is generated from those very Functions, so a change of the NMPC's cost or model flows into the
-C. The QP solver follows the controller's ``qp_solver``:
+is generated from those very Functions of its public problem description
+(:class:`~mpc_parafoil.control.base.NMPCProblem`), so a change of the NMPC's cost or model
+flows into the C. The QP solver follows the controller's ``qp_solver``:
 
 * ``"daqp"``: DAQP's C sources of the installed version (:mod:`~mpc_parafoil.codegen.daqp_sources`)
   with its workspace on a static arena, set up at init and updated in place from a cold
@@ -56,7 +57,7 @@ from mpc_parafoil.codegen.common import (
 from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES, daqp_sources
 from mpc_parafoil.codegen.nmpc_c import ACCEPT_C, SOURCE, SUPPORT_C, c_array, header, state_c
 from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
-from mpc_parafoil.control.nmpc_qp import CONDENSED_OUTPUTS
+from mpc_parafoil.control.nmpc_qp import CONDENSED_OUTPUTS, box_rows
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.trim import trim
 
@@ -82,7 +83,7 @@ def embedded_solver(mpc: NonlinearMPC) -> osqp.OSQP:
         The controller (``solver="rti"``).
     """
     s = mpc.settings
-    nP, nA = mpc._P_sp, mpc._A_sp
+    nP, nA = mpc.problem.hessian_sparsity, mpc.problem.jacobian_sparsity
     rows, cols = np.array(nP.row()), np.array(nP.colind())
     diag = rows == np.repeat(np.arange(nP.shape[1]), np.diff(cols))
     P = sp.csc_matrix((diag.astype(float), rows, cols), shape=nP.shape)
@@ -123,7 +124,7 @@ def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> N
     mpc = NonlinearMPC(model, s)
     _check_settings(mpc.settings)
     if s.qp_solver == "osqp":  # the sparse QP on embedded OSQP's settings (no polishing)
-        mpc._qp = embedded_solver(mpc)
+        mpc.use_osqp(embedded_solver(mpc))
     return mpc
 
 
@@ -134,8 +135,8 @@ REF_NAMES = ("ref_positions", "ref_headings", "ref_tracks", "wind", "u_prev", "d
 def ref_layout(mpc: NonlinearMPC) -> dict[str, tuple[int, int]]:
     """Start and length of each block of the ``ref`` vector (the parameters after ``x0``).
 
-    Read off the controller's own parameter split (``_split_p`` applied to the indices), so the
-    layout follows :class:`NonlinearMPC`.
+    Read off the controller's problem description (``problem.parameters``), so the layout
+    follows :class:`NonlinearMPC`.
 
     Parameters
     ----------
@@ -145,21 +146,25 @@ def ref_layout(mpc: NonlinearMPC) -> dict[str, tuple[int, int]]:
     Raises
     ------
     CodegenError
-        If the split is not ``x0`` followed by contiguous blocks named in :data:`REF_NAMES`.
+        If the parameters are not ``x0`` followed by contiguous blocks named in
+        :data:`REF_NAMES`.
     """
-    parts = mpc._split_p(ca.DM(np.arange(mpc.np_, dtype=float)))
-    if len(parts) - 1 not in (len(REF_NAMES) - 1, len(REF_NAMES)):
-        raise CodegenError(f"NonlinearMPC parameters: expected x0 and {len(REF_NAMES) - 1} or "
-                           f"{len(REF_NAMES)} blocks, got {len(parts)} parts")
+    blocks = dict(mpc.problem.parameters)
+    if blocks.pop("x0", None) != (0, NX):
+        raise CodegenError(f"NonlinearMPC parameters: expected x0 first ({NX} entries), got "
+                           f"{dict(mpc.problem.parameters)}")
+    names = tuple(blocks)
+    if names not in (REF_NAMES[:-1], REF_NAMES):
+        raise CodegenError(f"NonlinearMPC parameters: expected the blocks {list(REF_NAMES)}, "
+                           f"got {list(names)}")
     layout: dict[str, tuple[int, int]] = {}
     nxt = NX
-    for name, part in zip(REF_NAMES, parts[1:], strict=False):
-        idx = np.asarray(ca.vec(ca.DM(part)), dtype=float).ravel().astype(int)
-        if idx.size == 0 or np.any(idx != np.arange(nxt, nxt + idx.size)):
+    for name, (start, size) in blocks.items():
+        if start != nxt or size < 1:
             raise CodegenError(f"NonlinearMPC parameters: expected block {name} contiguous "
-                               f"from {nxt}, got indices {idx[:4]}...")
-        layout[name] = (nxt - NX, int(idx.size))
-        nxt += idx.size
+                               f"from {nxt}, got start {start}, length {size}")
+        layout[name] = (nxt - NX, int(size))
+        nxt += size
     if nxt != mpc.np_:
         raise CodegenError(f"NonlinearMPC parameters: expected {mpc.np_} entries, got {nxt}")
     return layout
@@ -167,16 +172,17 @@ def ref_layout(mpc: NonlinearMPC) -> dict[str, tuple[int, int]]:
 
 def _guess_functions(mpc: NonlinearMPC) -> list[ca.Function]:
     """``pf_nmpc_cold(p) -> w`` and ``pf_nmpc_shift(w, p) -> w``, matched against the
-    controller's own ``_initial_guess`` (its shifted last state: duplicated or extended by one
+    controller's own ``initial_guess`` (its shifted last state: duplicated or extended by one
     interval of ``F``)."""
-    s, N, iu = mpc.settings, mpc.settings.horizon, mpc._iu
+    s, N, iu = mpc.settings, mpc.settings.horizon, mpc.problem.input_offset
+    fn = mpc.problem.functions
     lay = ref_layout(mpc)
     w, p = ca.MX.sym("w", mpc.nw), ca.MX.sym("p", mpc.np_)
     i_u = NX + lay["u_prev"][0]
     i_w = NX + lay["wind"][0]
     u0 = ca.fmin(ca.fmax(p[i_u:i_u + NU], ca.DM([s.ds_min, -s.da_max])),
                  ca.DM([s.ds_max, s.da_max]))
-    X = mpc._rollout(p, u0)
+    X = fn["rollout"](p, u0)
     cold = ca.Function(f"pf_{NAME}_cold", [p],
                        [ca.vertcat(p[:NX], ca.vec(X), ca.repmat(u0, N, 1), ca.DM.zeros(2 * N))],
                        ["p"], ["w"])
@@ -185,43 +191,38 @@ def _guess_functions(mpc: NonlinearMPC) -> list[ca.Function]:
     Sw = ca.reshape(w[iu + NU * N:], N, 2)
     S_s = ca.vertcat(Sw[1:, :], Sw[N - 1, :])
     U_s = ca.horzcat(Uw[:, 1:], Uw[:, N - 1])
-    ends = {"extend": mpc._F(Xw[:, N], Uw[:, N - 1], p[i_w:i_w + 3]), "duplicate": Xw[:, N]}
+    ends = {"extend": fn["interval"](Xw[:, N], Uw[:, N - 1], p[i_w:i_w + 3]), "duplicate": Xw[:, N]}
     rng = np.random.default_rng(1)
     tp = trim(mpc.model, s.design_brake, 0.0)
     pv = np.zeros(mpc.np_)
     pv[:NX] = tp.x
     pv[i_u:i_u + NU] = [s.design_brake, 0.0]
-    saved = (mpc._w, mpc._y)
-    try:
-        mpc._w = None
-        w_cold = np.asarray(mpc._initial_guess(pv, True), dtype=float)
-        if np.max(np.abs(w_cold - np.asarray(cold(pv)).ravel())) > 1e-9:
-            raise CodegenError("NonlinearMPC._initial_guess: expected the rollout of the clipped "
-                               "last input as the cold guess, got another guess")
-        w_old = w_cold + rng.normal(0.0, 1e-3, w_cold.size)
-        mpc._w = w_old.copy()
-        w_py = np.asarray(mpc._initial_guess(pv, True), dtype=float)
-    finally:
-        mpc._w, mpc._y = saved
+    w_cold = np.asarray(mpc.initial_guess(pv, None), dtype=float)
+    if np.max(np.abs(w_cold - np.asarray(cold(pv)).ravel())) > 1e-9:
+        raise CodegenError("NonlinearMPC.initial_guess: expected the rollout of the clipped "
+                           "last input as the cold guess, got another guess")
+    w_old = w_cold + rng.normal(0.0, 1e-3, w_cold.size)
+    w_py = np.asarray(mpc.initial_guess(pv, w_old.copy()), dtype=float)
     for end in ends.values():
         shift = ca.Function(f"pf_{NAME}_shift", [w, p],
                             [ca.vertcat(ca.vec(ca.horzcat(Xw[:, 1:], end)), ca.vec(U_s),
                                         ca.vec(S_s))], ["w", "p"], ["w_shifted"])
         if np.max(np.abs(w_py - np.asarray(shift(w_old, pv)).ravel())) <= 1e-9:
             return [cold, shift]
-    raise CodegenError("NonlinearMPC._initial_guess: expected the previous solution shifted by "
+    raise CodegenError("NonlinearMPC.initial_guess: expected the previous solution shifted by "
                        "one step (last state duplicated or extended by F), got another guess")
 
 
 def _functions(mpc: NonlinearMPC) -> list[ca.Function]:
     w, p = ca.MX.sym("w", mpc.nw), ca.MX.sym("p", mpc.np_)
+    fn = mpc.problem.functions
     if mpc.settings.qp_solver == "daqp":  # the condensed QP's data, as the controller's
-        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(mpc._step_lin(w, p)),
+        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(fn["step_linearize"](w, p)),
                           ["w", "p"], list(CONDENSED_OUTPUTS))
     else:
-        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(mpc._lin(w, p)), ["w", "p"],
-                          ["f", "grad", "g", "c", "Px", "Ax"])
-    defects = ca.Function(f"pf_{NAME}_defects", [w, p], [mpc._defects(w, p)], ["w", "p"],
+        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(fn["linearize"](w, p)),
+                          ["w", "p"], ["f", "grad", "g", "c", "Px", "Ax"])
+    defects = ca.Function(f"pf_{NAME}_defects", [w, p], [fn["defects"](w, p)], ["w", "p"],
                           ["g"])
     return [lin, defects, *_guess_functions(mpc)]
 
@@ -266,13 +267,14 @@ def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLib
         (osqp_dir / extra).unlink(missing_ok=True)
     funcs = _functions(mpc)
     casadi_sources(funcs, folder, f"pf_{NAME}_funcs")
-    s = mpc.settings
-    A = mpc._A_sp
+    s, pb = mpc.settings, mpc.problem
+    A = pb.jacobian_sparsity
     source = SOURCE.substitute(
         finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C,
-        prefix=PREFIX, ng=mpc._ng, nc=mpc._nc, nnzp=mpc._P_sp.nnz(), nnza=A.nnz(),
+        prefix=PREFIX, ng=pb.n_defects, nc=pb.n_constraints,
+        nnzp=pb.hessian_sparsity.nnz(), nnza=A.nnz(),
         step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
-        cl=c_array("cl_", mpc._cl), cu=c_array("cu_", mpc._cu),
+        cl=c_array("cl_", pb.c_lower), cu=c_array("cu_", pb.c_upper),
         a_colind=c_array("a_colind_", A.colind(), "int"),
         a_row=c_array("a_row_", A.row(), "int"),
         state=state_c(funcs))
@@ -298,9 +300,11 @@ def _finish(mpc: NonlinearMPC, folder: Path, vehicle: str, source: str,
 
 def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLibrary:
     """:func:`generate` for the condensed QP on DAQP (:mod:`~mpc_parafoil.codegen.nmpc_daqp_c`)."""
-    cqp = mpc._cqp
-    if cqp is None:
-        raise CodegenError("NonlinearMPC: expected the condensed QP (qp_solver='daqp'), got none")
+    pb = mpc.problem
+    if not pb.condensed:
+        raise CodegenError("NonlinearMPC: expected the condensed QP (qp_solver='daqp'), got the "
+                           "sparse one")
+    box, gen = box_rows(pb.constraint_sparsity, pb.n_defects)
     src = daqp_sources()
     daqp_dir = folder / "daqp"
     if daqp_dir.exists():
@@ -318,19 +322,19 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
     funcs = _functions(mpc)
     casadi_sources(funcs, folder, f"pf_{NAME}_funcs")
     s = mpc.settings
-    nzc = mpc.nw - mpc._ng
-    nms = len(cqp.box)
-    P = mpc._P_sp
+    nzc = mpc.nw - pb.n_defects
+    nms = len(box)
+    P = pb.hessian_sparsity
     source = daqp_c.SOURCE.substitute(
         finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C,
-        ng=mpc._ng, nc=mpc._nc, nzc=nzc, ngen=len(cqp.gen), nms=nms, nnzp=P.nnz(),
+        ng=pb.n_defects, nc=pb.n_constraints, nzc=nzc, ngen=len(gen), nms=nms, nnzp=P.nnz(),
         step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
-        iter_limit=s.qp_max_iter, rows=c_array("rows_", cqp.rows, "int"),
+        iter_limit=s.qp_max_iter, rows=c_array("rows_", np.concatenate([box, gen]), "int"),
         p_colind=c_array("p_colind_", P.colind(), "int"), p_row=c_array("p_row_", P.row(), "int"),
         state=state_c(funcs))
     (folder / f"pf_{NAME}_daqp_alloc.h").write_text(daqp_c.ALLOC_HEADER)
     (folder / f"pf_{NAME}_daqp_alloc.c").write_text(daqp_c.ALLOC_SOURCE.substitute(
-        bytes=daqp_c.arena_bytes(nzc, mpc._nc, nms), align=daqp_c.ALIGN))
+        bytes=daqp_c.arena_bytes(nzc, pb.n_constraints, nms), align=daqp_c.ALIGN))
     return _finish(mpc, folder, vehicle, source, s, [f"pf_{NAME}_daqp_alloc.c", *wrappers],
                    ["daqp/include"])
 
@@ -422,7 +426,7 @@ def closed_loop_rows(mpc: NonlinearMPC, n: int = 200, seed: int = 0
         times[k] = time.perf_counter() - t0
         u_prev = np.asarray(res.u, dtype=float)
         us[k], its[k] = u_prev, res.info.get("qp_iterations", 0)
-        x = np.asarray(mpc._F(x, u_prev, wind), dtype=float).ravel()
+        x = np.asarray(mpc.problem.functions["interval"](x, u_prev, wind), dtype=float).ravel()
         x = x + rng.normal(0.0, 0.01, NX)
     return rows, (us, times, its)
 

@@ -183,7 +183,7 @@ def header(mpc: NonlinearMPC, vehicle: str, layout: dict[str, tuple[int, int]]) 
     N = s.horizon
     defines: dict[str, Any] = {
         "NX": NX, "NREF": mpc.np_ - NX, "NU": NU, "N": N, "NZ": mpc.nw, "NW": mpc.nw,
-        "NC": mpc._A_sp.shape[0],
+        "NC": mpc.problem.jacobian_sparsity.shape[0],
         **{f"REF_{k.upper()}": v[0] for k, v in layout.items()},
         "Z_X": 0, "Z_U": NX * (N + 1), "Z_S": NX * (N + 1) + NU * N, "SUBSTEPS": mpc.substeps,
     }

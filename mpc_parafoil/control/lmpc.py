@@ -37,7 +37,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -45,29 +45,32 @@ import osqp
 import scipy.sparse as sp
 
 from mpc_parafoil._checks import is_finite, is_integer, short_repr
-from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
+from mpc_parafoil.control.base import (
+    LateralReference,
+    LinearMPCProblem,
+    SolveStatus,
+    StepResult,
+    qp_status,
+    shift_plan,
+)
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.linearize import LinearModel, lateral_model, linearize
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import STATE_NAMES, ParafoilModel
 from mpc_parafoil.trim import trim
 
-__all__ = ["LinearMPC", "LinearMPCSettings"]
+if TYPE_CHECKING:
+    from mpc_parafoil.navigation import Estimate
+
+__all__ = ["LATERAL_INDICES", "STATES", "LateralStep", "LinearMPC", "LinearMPCSettings"]
 
 Array = npt.NDArray[np.float64]
 MAX_HORIZON = 1000  # steps: far beyond any drop; bounds the QP's size (a typo, not a hang)
 NX = 4  # [phi, psi, p, r]
 _NO_TIME_LIMIT = 1e10  # s: OSQP's "no time limit"
 
-_STATUS = {
-    "solved": SolveStatus.SOLVED,
-    "solved inaccurate": SolveStatus.SOLVED_INACCURATE,
-    "maximum iterations reached": SolveStatus.MAX_ITER,
-    "run time limit reached": SolveStatus.TIME_LIMIT,
-    "primal infeasible": SolveStatus.INFEASIBLE,
-    "primal infeasible inaccurate": SolveStatus.INFEASIBLE,
-    "dual infeasible": SolveStatus.INFEASIBLE,
-    "dual infeasible inaccurate": SolveStatus.INFEASIBLE,
-}
+STATES = ("phi", "psi", "p", "r")  # the lateral model's states, picked by name
+LATERAL_INDICES = tuple(STATE_NAMES.index(name) for name in STATES)
+"""Places of :data:`STATES` in the model state."""
 
 
 @dataclass(frozen=True)
@@ -145,7 +148,27 @@ class LinearMPCSettings:
                               "convex QP), got both 0")
 
 
-class LinearMPC:
+class LateralStep:
+    """The :class:`~mpc_parafoil.control.base.Controller` step of every heading MPC (Python,
+    its condensed twin, the generated C): ``solve`` on the lateral states of the estimate."""
+
+    def step(self, t: float, estimate: Estimate, reference: LateralReference) -> StepResult:
+        """One step: :meth:`LinearMPC.solve` on the estimate's ``[phi, psi, p, r]``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (the QP does not depend on it).
+        estimate : Estimate
+            Navigation output (the model's 12 states).
+        reference : LateralReference
+            Heading reference at steps 1..N and the last ``delta_a``.
+        """
+        return self.solve(estimate.x[list(LATERAL_INDICES)],  # type: ignore[attr-defined]
+                          reference.heading, reference.u_prev)
+
+
+class LinearMPC(LateralStep):
     """The Slegers-Costello heading MPC (see the module docstring).
 
     Parameters
@@ -156,6 +179,13 @@ class LinearMPC:
         Weights, horizon, limits.
     lateral : LinearModel, optional
         A continuous lateral model ``[phi, psi, p, r]`` to use instead of the default design.
+
+    Attributes
+    ----------
+    problem : LinearMPCProblem
+        The QP this controller solves (read by the code generator).
+    fallbacks : int
+        Number of steps that applied a fallback.
     """
 
     def __init__(self, model: ParafoilModel, settings: LinearMPCSettings | None = None,
@@ -164,7 +194,7 @@ class LinearMPC:
         if lateral is None:
             tp = trim(model, s.design_brake, 0.0)
             lateral = lateral_model(linearize(model, tp, "body"))
-        if lateral.state_names != ("phi", "psi", "p", "r") or lateral.input_names != ("delta_a",):
+        if lateral.state_names != STATES or lateral.input_names != ("delta_a",):
             raise SolverError(f"lateral: expected states ['phi', 'psi', 'p', 'r'] and input "
                               f"['delta_a'], got {list(lateral.state_names)} and "
                               f"{list(lateral.input_names)}")
@@ -221,6 +251,15 @@ class LinearMPC:
         step = s.rate_max * s.dt
         self._l = np.concatenate([np.zeros(N * n), -np.full(N, s.da_max), -np.full(N, step)])
         self._u = np.concatenate([np.zeros(N * n), np.full(N, s.da_max), np.full(N, step)])
+        self.problem = LinearMPCProblem(
+            nx=n, nu=1, horizon=N, dt=s.dt, state_names=STATES,
+            state_indices=LATERAL_INDICES,
+            input_names=("delta_a",),
+            weights={k: getattr(s, k) for k in ("q_heading", "q_roll", "r_input", "r_rate",
+                                                "terminal_weight")},
+            Ad=self.Ad, Bd=self.Bd, P=self._P_full, P_upper=self.P, A=self.A, lower=self._l,
+            upper=self._u, input_offset=self._iu, n_equalities=self._neq, n_box=self._nbox,
+            stage_weights=q)
         self._solver = osqp.OSQP()
         try:
             self._solver.setup(
@@ -329,10 +368,10 @@ class LinearMPC:
         self._set_budget(int(budget_iter), float(budget_time))
         self._solver.update(q=q, l=l, u=u)
         if self._z is not None:
-            self._solver.warm_start(x=self._shifted(self._z))
+            self._solver.warm_start(x=self.shifted(self._z))
         res = self._solver.solve(raise_error=False)
         elapsed = time.perf_counter() - t0
-        status = _STATUS.get(res.info.status, SolveStatus.FAILED)
+        status = qp_status("osqp", res.info.status)
         usable = status in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE)
         if usable and res.x is not None and np.all(np.isfinite(res.x)):
             z = np.asarray(res.x, dtype=float)
@@ -359,7 +398,15 @@ class LinearMPC:
                           solve_time=time.perf_counter() - t0, iterations=iterations,
                           plan=np.array([[u_fb]]), info=info)
 
-    def _shifted(self, z: Array) -> Array:
+    def shifted(self, z: Array) -> Array:
+        """The warm start of the next step: the solution ``z`` shifted by one step (the last
+        state advanced by the model at the last input, the last input repeated).
+
+        Parameters
+        ----------
+        z : (N * 5,) array
+            A solution ``[x_1 .. x_N, u_0 .. u_{N-1}]``.
+        """
         s = self.settings
         n, N = NX, s.horizon
         x = z[:self._iu].reshape(N, n)

@@ -1,4 +1,4 @@
-"""Nonlinear MPC of the full 12-state model: multiple shooting, Gauss-Newton SQP on OSQP.
+"""Nonlinear MPC of the full 12-state model: multiple shooting, Gauss-Newton SQP on DAQP or OSQP.
 
 Decision variables ``w = [vec X, vec U, S]``: states ``X`` (12 x N+1, column ``k`` the state at
 ``t_k = k dt``), inputs ``U`` (2 x N, zero-order hold) and slacks ``S = [s_phi (N), s_V (N)]``.
@@ -61,7 +61,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -70,13 +70,23 @@ import osqp
 import scipy.sparse as sp
 
 from mpc_parafoil._checks import is_finite, is_integer, short_repr
-from mpc_parafoil.control.base import SolveStatus, StepResult, shift_plan
+from mpc_parafoil.control.base import (
+    NMPCProblem,
+    PathReference,
+    SolveStatus,
+    StepResult,
+    qp_status,
+    shift_plan,
+)
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.stiffness import StepLimit, rk4_step_limit
 
-__all__ = ["NMPCSettings", "NonlinearMPC", "stable_substeps"]
+if TYPE_CHECKING:
+    from mpc_parafoil.navigation import Estimate
+
+__all__ = ["NMPCSettings", "NonlinearMPC", "PathStep", "parameter_layout", "stable_substeps"]
 
 Array = npt.NDArray[np.float64]
 NX, NU = 12, 2
@@ -88,11 +98,21 @@ H_MAX = 1.0  # SQP line search: largest infeasibility (L1 of defects and violati
 GAMMA = 1e-5  # SQP line search: sufficient-decrease margin of the filter test
 Solver = Literal["rti", "sqp", "ipopt"]
 
-_OSQP_OK = {"solved": SolveStatus.SOLVED, "solved inaccurate": SolveStatus.SOLVED_INACCURATE}
-_OSQP_STATUS = {"maximum iterations reached": SolveStatus.MAX_ITER,
-                "run time limit reached": SolveStatus.TIME_LIMIT,
-                "primal infeasible": SolveStatus.INFEASIBLE,
-                "dual infeasible": SolveStatus.INFEASIBLE}
+PARAMETERS = ("x0", "ref_positions", "ref_headings", "ref_tracks", "wind", "u_prev", "ds_ref")
+"""Blocks of the parameter vector ``p``, in order."""
+
+
+def parameter_layout(horizon: int) -> dict[str, tuple[int, int]]:
+    """``name -> (start, length)`` of the blocks of ``p`` (:data:`PARAMETERS`).
+
+    Parameters
+    ----------
+    horizon : int
+        Number of intervals ``N``.
+    """
+    sizes = (NX, 3 * horizon, horizon, horizon, 3, NU, 1)
+    starts = np.cumsum((0, *sizes[:-1]))
+    return {name: (int(i), n) for name, i, n in zip(PARAMETERS, starts, sizes, strict=True)}
 
 
 @dataclass(frozen=True)
@@ -301,7 +321,28 @@ def stable_substeps(settings: NMPCSettings, limit: StepLimit, vehicle: str = "th
     return settings.substeps
 
 
-class NonlinearMPC:
+class PathStep:
+    """The :class:`~mpc_parafoil.control.base.Controller` step of every NMPC (Python, the
+    generated C): ``solve`` on the estimate's state and wind."""
+
+    def step(self, t: float, estimate: Estimate, reference: PathReference) -> StepResult:
+        """One step: :meth:`NonlinearMPC.solve` from the estimate along ``reference``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (the NLP does not depend on it).
+        estimate : Estimate
+            Navigation output: the state and the wind over the horizon.
+        reference : PathReference
+            Positions, angles and tracks at steps 1..N, the last input, the brake reference.
+        """
+        return self.solve(estimate.x, reference.positions,  # type: ignore[attr-defined]
+                          reference.angles, estimate.wind, reference.u_prev,
+                          ref_tracks=reference.tracks, ds_ref=reference.ds_ref)
+
+
+class NonlinearMPC(PathStep):
     """Multiple-shooting NMPC of the full model (see the module docstring).
 
     Parameters
@@ -313,6 +354,8 @@ class NonlinearMPC:
 
     Attributes
     ----------
+    problem : NMPCProblem
+        The NLP and its QP data (read by the code generator).
     fallbacks : int
         Number of steps that applied a fallback.
     compiled : bool
@@ -444,9 +487,9 @@ class NonlinearMPC:
         """``p = [x0 (12), P_ref (3N, column-major), psi_ref (N), chi_ref (N), wind (3),
         u_prev (2), ds_ref (1)]``."""
         N = self.settings.horizon
-        i = [NX, NX + 3 * N, NX + 4 * N, NX + 5 * N, NX + 5 * N + 3, NX + 5 * N + 3 + NU]
-        return (p[:i[0]], ca.reshape(p[i[0]:i[1]], 3, N), p[i[1]:i[2]], p[i[2]:i[3]],
-                p[i[3]:i[4]], p[i[4]:i[5]], p[i[5]:])
+        blocks = [p[i:i + n] for i, n in parameter_layout(N).values()]
+        blocks[1] = ca.reshape(blocks[1], 3, N)
+        return tuple(blocks)  # type: ignore[return-value]
 
     def _build(self) -> None:
         s, N = self.settings, self.settings.horizon
@@ -527,6 +570,19 @@ class NonlinearMPC:
         # the QP's constraint matrix, values replaced in place each iteration (dual residual)
         self._A_csc = sp.csc_matrix((np.zeros(self._A_sp.nnz()), np.array(self._A_sp.row()),
                                      np.array(self._A_sp.colind())), shape=self._A_sp.shape)
+        self.problem = NMPCProblem(
+            nx=NX, nu=NU, horizon=N, dt=s.dt, state_names=self.model.state_names,
+            state_indices=tuple(range(NX)), input_names=self.model.input_names,
+            weights={k: getattr(s, k) for k in (
+                "q_along", "q_cross", "q_alt", "q_heading", "r_ds", "r_da", "r_rate_ds",
+                "r_rate_da", "terminal_weight", "slack_l1", "slack_l2")},
+            n_variables=self.nw, n_parameters=self.np_, n_defects=self._ng,
+            n_constraints=self._nc, input_offset=self._iu, parameters=parameter_layout(N),
+            functions={"interval": F, "linearize": lin, "step_linearize": step_lin,
+                       "defects": defects, "rollout": rollout, "merit": merit},
+            hessian_sparsity=self._P_sp, jacobian_sparsity=self._A_sp,
+            constraint_sparsity=Jcv.sparsity(), c_lower=self._cl, c_upper=self._cu,
+            condensed=self._condensed)
         self._cqp: CondensedQP | None = None
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
@@ -624,14 +680,34 @@ class NonlinearMPC:
         return np.concatenate(parts)
 
     def _initial_guess(self, p: Array, shift: bool) -> Array:
+        w = self.initial_guess(p, self._w, shift)
+        if self._w is not None and shift:
+            self._y = None  # multipliers of the shifted problem are not kept
+        return w
+
+    def initial_guess(self, p: Array, previous: Array | None, shift: bool = True) -> Array:
+        """The SQP's starting point: from a cold start (``previous`` is ``None``) the rollout
+        of the clipped last input, else ``previous`` shifted by one step (``shift``) or as it
+        is.
+
+        Parameters
+        ----------
+        p : (np_,) array
+            The parameters (:attr:`problem` ``.parameters``).
+        previous : (nw,) array or None
+            The previous solution.
+        shift : bool
+            Shift ``previous`` by one step: the last state extended by one interval of the
+            model at the last input, the last input and slacks repeated.
+        """
         N, iu = self.settings.horizon, self._iu
-        if self._w is None:
+        if previous is None:
             u = np.clip(p[-NU - 1:-1], [self.settings.ds_min, -self.settings.da_max],
                         [self.settings.ds_max, self.settings.da_max])
             X = np.asarray(self._rollout(p, u), dtype=float)
             w = np.concatenate([p[:NX], X.ravel(order="F"), np.tile(u, N), np.zeros(2 * N)])
             return w
-        w = self._w.copy()
+        w = previous.copy()
         if shift:
             X = w[:iu].reshape(N + 1, NX)
             U = w[iu:iu + NU * N].reshape(N, NU)
@@ -644,8 +720,6 @@ class NonlinearMPC:
             U = np.vstack([U[1:], U[-1:]])
             Sl = np.hstack([Sl[:, 1:], Sl[:, -1:]])
             w = np.concatenate([X.ravel(), U.ravel(), Sl.ravel()])
-            if self._y is not None:
-                self._y = None  # multipliers of the shifted problem are not kept
         return w
 
     # ------------------------------------------------------------------ solving
@@ -761,8 +835,10 @@ class NonlinearMPC:
         res = self._qp.solve(raise_error=False)
         its = int(res.info.iter)
         d = np.asarray(res.x, dtype=float) if res.x is not None else None
-        if _OSQP_OK.get(res.info.status) is None or d is None or not np.all(np.isfinite(d)):
-            st = _OSQP_STATUS.get(res.info.status, SolveStatus.FAILED)
+        st = qp_status("osqp", res.info.status)
+        usable = st in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE)
+        if not usable or d is None or not np.all(np.isfinite(d)):
+            st = st if not usable else SolveStatus.FAILED
             return st, None, None, float("nan"), its, {"osqp_status": res.info.status}
         y = np.asarray(res.y, dtype=float)
         self._A_csc.data[:] = Ax
@@ -832,6 +908,22 @@ class NonlinearMPC:
         self._plan, u, kind = shift_plan(self._plan, [self.settings.design_brake, 0.0])
         return StepResult(u=u, status=status, fallback=kind, solve_time=time.perf_counter() - t0,
                           iterations=it, plan=u[None, :].copy(), info=info)
+
+    def use_osqp(self, solver: osqp.OSQP) -> None:
+        """Solve the sparse QP (``qp_solver="osqp"``) with ``solver`` from now on, e.g. one set
+        up with the settings of embedded OSQP; it must be set up on :attr:`problem`'s
+        patterns.
+
+        Raises
+        ------
+        SolverError
+            If the controller does not solve the sparse QP on OSQP.
+        """
+        if self.settings.solver == "ipopt" or self._cqp is not None:
+            raise SolverError(f"use_osqp: expected a controller with qp_solver='osqp' and an "
+                              f"SQP solver, got qp_solver={self.settings.qp_solver!r}, "
+                              f"solver={self.settings.solver!r}")
+        self._qp = solver
 
     def reset(self) -> None:
         """Forget the previous solution, multipliers and plan (the next call starts cold)."""

@@ -46,7 +46,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 
-from mpc_parafoil.control.base import SolveStatus
+from mpc_parafoil.control.base import SolveStatus, qp_status
 from mpc_parafoil.errors import SolverError
 
 __all__ = ["CONDENSED_OUTPUTS", "CondensedQP", "QPResult", "box_rows", "condensed_linearization"]
@@ -57,9 +57,6 @@ DAQP_EQ_REDUCTION_OFF = -1  # keep equality rows as constraints: no allocation i
 CONDENSED_OUTPUTS = ("f", "grad", "g", "c", "Px", "Pc", "qc", "Ac", "lc", "uc", "T", "t")
 """Outputs of :func:`condensed_linearization`, in order."""
 
-_DAQP_STATUS = {1: SolveStatus.SOLVED, 2: SolveStatus.SOLVED_INACCURATE,
-                -1: SolveStatus.INFEASIBLE, -3: SolveStatus.INFEASIBLE,
-                -4: SolveStatus.MAX_ITER}
 
 
 def condensed_linearization(name: str, w: ca.MX, p: ca.MX, f: ca.MX, grad: ca.MX, g: ca.MX,
@@ -212,11 +209,11 @@ class CondensedQP:
         flag = self._model.update(H=Pcv.reshape(nz, nz), f=qc, A=np.ascontiguousarray(Ac[gen]),
                                   bupper=uc[rows], blower=lc[rows], sense=self._sense)
         if flag < 0:
-            return QPResult(_DAQP_STATUS.get(int(flag), SolveStatus.FAILED), None, None,
+            return QPResult(qp_status("daqp", int(flag)), None, None,
                             float("nan"), 0, int(flag))
         z, _fv, flag, info = self._model.solve()
         its = int(info.get("iterations", 0))
-        status = _DAQP_STATUS.get(int(flag), SolveStatus.FAILED)
+        status = qp_status("daqp", int(flag))
         if status is not SolveStatus.SOLVED or not np.all(np.isfinite(z)):
             bad = status if status is not SolveStatus.SOLVED else SolveStatus.FAILED
             return QPResult(bad, None, None, float("nan"), its, int(flag))

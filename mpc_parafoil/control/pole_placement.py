@@ -34,20 +34,23 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 import scipy.signal
 
 from mpc_parafoil._checks import float_array, is_finite, short_repr
-from mpc_parafoil.control.base import Fallback, SolveStatus, StepResult
+from mpc_parafoil.control.base import AttitudeReference, Fallback, SolveStatus, StepResult
 from mpc_parafoil.errors import ModelError, SolverError
 from mpc_parafoil.frames import dcm_body_from_ned
 from mpc_parafoil.linearize import WIND_STATES, LinearModel, discretize, linearize, wind_axes_state
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.polar import GlidePolar, glide_polar
 from mpc_parafoil.trim import trim
+
+if TYPE_CHECKING:
+    from mpc_parafoil.navigation import Estimate
 
 __all__ = [
     "AUGMENTED_STATES",
@@ -605,8 +608,23 @@ class PolePlacement:
         self.xi = np.zeros(2)
         self._psi0: float | None = None
 
-    def step(self, x: npt.ArrayLike, alpha_ref: float, psi_ref: float,
-             wind: npt.ArrayLike = (0.0, 0.0, 0.0)) -> StepResult:
+    def step(self, t: float, estimate: Estimate, reference: AttitudeReference) -> StepResult:
+        """One step of the :class:`~mpc_parafoil.control.base.Controller` contract:
+        :meth:`solve` on the estimate's state and wind.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (the law does not depend on it).
+        estimate : Estimate
+            Navigation output.
+        reference : AttitudeReference
+            Angle of attack and heading to hold, rad.
+        """
+        return self.solve(estimate.x, reference.alpha, reference.heading, wind=estimate.wind)
+
+    def solve(self, x: npt.ArrayLike, alpha_ref: float, psi_ref: float,
+              wind: npt.ArrayLike = (0.0, 0.0, 0.0)) -> StepResult:
         """One sample of the law; advances the integrators by ``dt``.
 
         The heading of the operating point is the measured ``psi`` at the first step after
