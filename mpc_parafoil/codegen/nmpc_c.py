@@ -365,7 +365,9 @@ ${support}int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmp
             case OSQP_MAX_ITER_REACHED: status = PF_NMPC_STATUS_MAX_ITER; break;
             case OSQP_TIME_LIMIT_REACHED: status = PF_NMPC_STATUS_TIME_LIMIT; break;
             case OSQP_PRIMAL_INFEASIBLE:
-            case OSQP_DUAL_INFEASIBLE: status = PF_NMPC_STATUS_INFEASIBLE; break;
+            case OSQP_PRIMAL_INFEASIBLE_INACCURATE:
+            case OSQP_DUAL_INFEASIBLE:
+            case OSQP_DUAL_INFEASIBLE_INACCURATE: status = PF_NMPC_STATUS_INFEASIBLE; break;
             default: status = PF_NMPC_STATUS_FAILED; break;
             }
             fallback(u, info, status);
