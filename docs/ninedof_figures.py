@@ -18,30 +18,38 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from mpc_parafoil import build_model, linearize, load_vehicle, modal_analysis, trim
-from mpc_parafoil.dynamics.ninedof import (
-    NinedofRun,
-    auxiliary_function,
-    linearize_ninedof,
-    simulate_ninedof,
-    trim_ninedof,
-)
+from mpc_parafoil.dynamics.ninedof import auxiliary_function
+from mpc_parafoil.linearize import linearize_ninedof
 from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.simulate import ControlSchedule, Simulator
+from mpc_parafoil.trajectory import Trajectory
+from mpc_parafoil.trim import trim_ninedof
 
 VEHICLE = "warg-2006"
 DT = 0.01
 DPI = 80
 
 
-def _relative(model: ParafoilModel, run: NinedofRun) -> np.ndarray:
+def simulate_ninedof(model: ParafoilModel, x0: np.ndarray,
+                     segments: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),),
+                     wind: np.ndarray | None = None, t_final: float = 60.0,
+                     dt: float = DT) -> Trajectory:
+    """An open-loop run on the one Simulator: piecewise-constant inputs, a constant wind, no
+    stall or ground stop."""
+    return Simulator(model, dt=dt, stall_airspeed=0.0).run(
+        x0, ControlSchedule.steps(*segments), wind, t_final=t_final, stop_altitude=None)
+
+
+def _relative(model: ParafoilModel, run: Trajectory) -> np.ndarray:
     f = auxiliary_function(model)
     n = len(run.t)
-    out = f.map(n)(run.x.T, run.u.T, np.tile(run.wind[:, None], (1, n)))
+    out = f.map(n)(run.x.T, run.u.T, run.wind.T)
     return np.asarray(out[f.name_out().index("relative_angles")]).T
 
 
-def _air(model: ParafoilModel, run: NinedofRun) -> np.ndarray:
+def _air(model: ParafoilModel, run: Trajectory) -> np.ndarray:
     n = len(run.t)
-    out = model.air_data.map(n)(run.x.T, np.tile(run.wind[:, None], (1, n)))
+    out = model.air_data.map(n)(run.x.T, run.wind.T)
     return np.column_stack([np.asarray(v).ravel() for v in out])
 
 

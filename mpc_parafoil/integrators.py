@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model_base import ParafoilModel
 
 __all__ = ["reference_integrator", "rk4_step", "rk4_steps"]
 

@@ -37,6 +37,7 @@ __all__ = [
     "discretize",
     "lateral_model",
     "linearize",
+    "linearize_ninedof",
     "longitudinal_model",
     "reduce",
     "wind_axes_state",
@@ -468,3 +469,26 @@ def longitudinal_model(
             f"longitudinal_model: expected a body-axes model, got axes = {lin.axes!r}"
         )
     return reduce(lin, LONGITUDINAL_STATES, ("delta_s",), method)
+
+
+def linearize_ninedof(model: ParafoilModel, trim: TrimPoint) -> LinearModel:
+    """Exact linear model of ``ninedof`` about a trim point (position dropped, 15 states).
+
+    The body-axes :func:`~mpc_parafoil.linearize.linearize` of the model, which also keeps the
+    navigation states or turns the heading on request.
+
+    Parameters
+    ----------
+    model : ParafoilModel
+        A ``ninedof`` model.
+    trim : TrimPoint
+        From :func:`~mpc_parafoil.trim.trim_ninedof` on the same model.
+
+    Returns
+    -------
+    LinearModel
+        States ``phi, theta, psi, u, v, w, p, q, r, phi_p, theta_p, psi_p, p_p, q_p, r_p``.
+    """
+    if model.formulation != "ninedof":
+        raise ModelError(f"model: expected formulation 'ninedof', got {model.formulation!r}")
+    return linearize(model, trim)

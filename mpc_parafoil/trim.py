@@ -10,8 +10,7 @@ straight glide; turns are reached by continuation in ``delta_a`` from the straig
 stiff formulations (``seed6`` with the seed's per-degree yaw damping) need no simulation of a turn.
 
 Two-body formulations (``ninedof``) have more unknowns (the payload's attitude and rates);
-:func:`trim` hands them to :func:`~mpc_parafoil.dynamics.ninedof.trim_ninedof`, which returns the
-same :class:`TrimPoint`.
+:func:`trim` hands them to :func:`trim_ninedof`, which returns the same :class:`TrimPoint`.
 """
 
 from __future__ import annotations
@@ -23,11 +22,15 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.errors import SimulationError, TrimError
+from mpc_parafoil.dynamics.ninedof import from_rigid6
+from mpc_parafoil.errors import ModelError, SimulationError, TrimError
 from mpc_parafoil.integrators import rk4_step, rk4_steps
-from mpc_parafoil.model import TWO_BODY_FORMULATIONS, ParafoilModel
+from mpc_parafoil.model import TWO_BODY_FORMULATIONS, ParafoilModel, build_model
 
-__all__ = ["TRIM_STATES", "TrimPoint", "trim"]
+__all__ = ["TRIM_STATES", "TrimPoint", "trim", "trim_ninedof"]
+
+# unknowns of a two-body trim: all states but position and canopy heading
+_NINEDOF_TRIM_IDX = (3, 4, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17)
 
 TRIM_STATES: tuple[str, ...] = ("phi", "theta", "u", "v", "w", "p", "q", "r")
 _IDX = np.array([3, 4, 6, 7, 8, 9, 10, 11])
@@ -185,7 +188,7 @@ def trim(
     ----------
     model : ParafoilModel
         Any formulation; ``ninedof`` goes to
-        :func:`~mpc_parafoil.dynamics.ninedof.trim_ninedof` (Newton from the mapped ``rigid6``
+        :func:`trim_ninedof` (Newton from the mapped ``rigid6``
         trim, or from ``guess``; ``max_iter`` and ``continuation_steps`` do not apply).
     delta_s : float
         Symmetric brake in [0, 1].
@@ -275,8 +278,6 @@ def _trim_two_body(
     model: ParafoilModel, delta_s: float, delta_a: float, tol: float, guess: TrimPoint | None
 ) -> TrimPoint:
     """:func:`trim` of ``ninedof``; a guess that does not converge falls back to the default."""
-    from mpc_parafoil.dynamics.ninedof import trim_ninedof
-
     if guess is not None:
         if guess.formulation != model.formulation or guess.x.size != model.nx:
             raise TrimError(f"guess: expected a trim of {model.formulation} ({model.nx} states), "
@@ -286,3 +287,79 @@ def _trim_two_body(
         except TrimError:
             pass  # start again from the mapped rigid6 trim
     return trim_ninedof(model, delta_s, delta_a, tol=tol)
+
+
+def trim_ninedof(
+    model: ParafoilModel,
+    delta_s: float,
+    delta_a: float = 0.0,
+    *,
+    tol: float = 1e-10,
+    guess: npt.ArrayLike | None = None,
+) -> TrimPoint:
+    """Steady glide or steady turn of a ``ninedof`` model in still air, by Newton's method.
+
+    Unknowns: all states but position and canopy heading (``psi = 0``; ``psi_p`` is the relative
+    heading); equations: their derivatives zero, the payload heading rate equal to the canopy's.
+    The first guess is the ``rigid6`` trim of the same vehicle mapped by
+    :func:`~mpc_parafoil.dynamics.ninedof.from_rigid6`.
+
+    Parameters
+    ----------
+    model : ParafoilModel
+        A ``ninedof`` model.
+    delta_s, delta_a : float
+        Brakes, in the input box.
+    tol : float
+        Max-abs residual to reach (SI units).
+    guess : (18,) array, optional
+        First guess instead of the mapped ``rigid6`` trim.
+
+    Raises
+    ------
+    TrimError
+        If the inputs are out of range or Newton's method fails.
+    """
+    if model.formulation != "ninedof":
+        raise ModelError(f"model: expected formulation 'ninedof', got {model.formulation!r}")
+    lo, hi = model.input_lower, model.input_upper
+    for name, val, a, b in (("delta_s", delta_s, lo[0], hi[0]), ("delta_a", delta_a, lo[1], hi[1])):
+        if not (np.isfinite(val) and a <= val <= b):
+            raise TrimError(f"{name}: expected a value in [{a}, {b}], got {val}")
+    if guess is None:
+        rigid = trim(build_model(model.vehicle, "rigid6", model.options), delta_s, delta_a)
+        x_guess = from_rigid6(rigid.x, model.vehicle)
+    else:
+        x_guess = np.asarray(guess, dtype=float).ravel()
+        if x_guess.size != 18 or not np.all(np.isfinite(x_guess)):
+            raise ModelError(f"guess: expected 18 finite values, got {x_guess.size}")
+    idx = list(_NINEDOF_TRIM_IDX)
+    z = ca.SX.sym("z", len(idx))
+    u = ca.SX.sym("u", 2)
+    x = ca.SX.zeros(18)
+    for k, i in enumerate(idx):
+        x[i] = z[k]
+    f = model.dynamics(x, u, ca.DM.zeros(3))
+    res = ca.vertcat(f[[3, 4, 6, 7, 8, 9, 10, 11, 12, 13]], f[14] - f[5], f[15:18])
+    solver = ca.rootfinder("ninedof_trim", "newton", ca.Function("g", [z, u], [res]),
+                           {"abstol": tol, "max_iter": 100, "error_on_fail": False})
+    z0 = x_guess[idx].copy()
+    z0[10] -= x_guess[5]  # relative heading
+    u0 = np.array([delta_s, delta_a], dtype=float)
+    zs = np.asarray(solver(z0, u0), dtype=float).ravel()
+    x_trim = np.zeros(18)
+    x_trim[idx] = zs
+    xd = model.xdot(x_trim, u0)
+    norm = float(np.max(np.abs(np.concatenate([xd[[3, 4, *range(6, 14)]], [xd[14] - xd[5]],
+                                                 xd[15:18]]))))
+    if not (np.isfinite(norm) and norm <= max(tol, 1e-9)):
+        raise TrimError(f"ninedof trim at delta_s = {delta_s}, delta_a = {delta_a}: expected a "
+                        f"residual <= {tol:g}, got {norm:.3g}")
+    V, alpha, beta = model.air(x_trim)
+    horiz, sink = float(np.hypot(xd[0], xd[1])), float(-xd[2])
+    return TrimPoint(
+        formulation="ninedof", vehicle=model.vehicle.name, x=x_trim, u=u0, airspeed=V,
+        alpha=alpha, beta=beta, glide_ratio=horiz / sink if sink > 0 else float("inf"),
+        sink_rate=sink, horizontal_speed=horiz, turn_rate=float(xd[5]), residual=norm,
+        iterations=int(solver.stats().get("iter_count", 0)),
+    )

@@ -15,18 +15,25 @@ from mpc_parafoil.dynamics.ninedof import (
     NINEDOF_STATE_NAMES,
     auxiliary_function,
     from_rigid6,
-    linearize_ninedof,
-    simulate_ninedof,
     to_rigid6,
-    trim_ninedof,
 )
 from mpc_parafoil.errors import ModelError, SimulationError, TrimError, VehicleError
 from mpc_parafoil.frames import dcm_body_from_ned
-from mpc_parafoil.linearize import linearize
+from mpc_parafoil.linearize import linearize, linearize_ninedof
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import release_state
-from mpc_parafoil.trim import trim
+from mpc_parafoil.simulate import ControlSchedule, Simulator, release_state
+from mpc_parafoil.trajectory import Trajectory
+from mpc_parafoil.trim import trim, trim_ninedof
 from mpc_parafoil.vehicle import Vehicle
+
+
+def simulate_ninedof(model: ParafoilModel, x0: np.ndarray,
+                     segments: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),),
+                     t_final: float = 60.0, dt: float = 0.01) -> Trajectory:
+    """An open-loop run of any model on the one Simulator: piecewise-constant inputs, still
+    air, no stall or ground stop."""
+    return Simulator(model, dt=dt, stall_airspeed=0.0).run(
+        x0, ControlSchedule.steps(*segments), None, t_final=t_final, stop_altitude=None)
 
 VEHICLES = ["warg-2006", "snowflake"]
 # trim of ninedof (free ball joint, yaw spring) against rigid6 of the same vehicle: the payload
@@ -358,7 +365,5 @@ def test_helpers_reject_other_models_and_bad_runs(warg9: ParafoilModel) -> None:
     with pytest.raises(ModelError, match=r"trim: expected a trim of ninedof"):
         linearize_ninedof(warg9, trim(rigid, 0.0))
     x9 = from_rigid6(release_state(100.0), warg9.vehicle)
-    with pytest.raises(SimulationError, match=r"segments: expected start times increasing"):
-        simulate_ninedof(warg9, x9, ((1.0, 0.0, 0.0),))
-    with pytest.raises(SimulationError, match=r"dt, t_final: expected positive durations"):
+    with pytest.raises(SimulationError, match=r"dt: expected a positive step in s, got 0.0"):
         simulate_ninedof(warg9, x9, dt=0.0)

@@ -11,22 +11,17 @@ import pytest
 
 from mpc_parafoil import build_model, simulate, trim
 from mpc_parafoil.autopilot import MPCAutopilot
-from mpc_parafoil.dynamics.ninedof import (
-    NINEDOF_STATE_NAMES,
-    from_rigid6,
-    linearize_ninedof,
-    to_rigid6,
-    trim_ninedof,
-)
+from mpc_parafoil.dynamics.ninedof import NINEDOF_STATE_NAMES, from_rigid6, to_rigid6
 from mpc_parafoil.errors import ModelError, SimulationError, TrimError
 from mpc_parafoil.flight import FlightLog, flight_metrics, fly
 from mpc_parafoil.guidance.path import PathDatabase
-from mpc_parafoil.linearize import linearize
+from mpc_parafoil.linearize import linearize, linearize_ninedof
 from mpc_parafoil.model import FORMULATIONS, STATE_NAMES, ParafoilModel
 from mpc_parafoil.navigation import ExtendedKalmanFilter, NavConfig
 from mpc_parafoil.sensors import SensorSuite
 from mpc_parafoil.simulate import Simulator, release_state
 from mpc_parafoil.trajectory import Trajectory
+from mpc_parafoil.trim import trim_ninedof
 from mpc_parafoil.vehicle import Vehicle
 
 # closed-loop tolerances (warg-2006, straight 100 m drop released 5 m beside the path)

@@ -45,7 +45,6 @@ stiff-joint limit is the ``rigid6`` vehicle.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Literal
 
 import casadi as ca
@@ -60,7 +59,7 @@ from mpc_parafoil.dynamics.joint import (
     relative_euler,
     two_body,
 )
-from mpc_parafoil.errors import ModelError, SimulationError, TrimError
+from mpc_parafoil.errors import ModelError
 from mpc_parafoil.frames import (
     dcm_body_from_ned,
     euler_rate_matrix,
@@ -68,10 +67,7 @@ from mpc_parafoil.frames import (
     ned_from_neu,
     neu_from_ned,
 )
-from mpc_parafoil.integrators import rk4_step, rk4_steps
-from mpc_parafoil.linearize import LinearModel, linearize
-from mpc_parafoil.model import STATE_LOWER, ModelOptions, ParafoilModel, make_functions
-from mpc_parafoil.trim import TrimPoint
+from mpc_parafoil.model_base import STATE_LOWER, ModelOptions, ParafoilModel, make_functions
 from mpc_parafoil.vehicle import Vehicle
 
 Array = npt.NDArray[np.float64]
@@ -80,15 +76,11 @@ Body = Literal["canopy", "payload"]
 __all__ = [
     "NINEDOF_STATE_NAMES",
     "NINEDOF_STATE_UNITS",
-    "NinedofRun",
     "auxiliary_function",
     "build_ninedof",
     "from_rigid6",
-    "linearize_ninedof",
     "rigid6_view",
-    "simulate_ninedof",
     "to_rigid6",
-    "trim_ninedof",
 ]
 
 NINEDOF_STATE_NAMES: tuple[str, ...] = (
@@ -200,6 +192,8 @@ def build_ninedof(vehicle: Vehicle, options: ModelOptions) -> ParafoilModel:
         formulation="ninedof", vehicle=vehicle, options=options, dynamics=dyn, air_data=air,
         state_names=NINEDOF_STATE_NAMES, state_units=NINEDOF_STATE_UNITS,
         state_lower=_LOWER.copy(), state_upper=-_LOWER,
+        rigid6_map=lambda x, body: to_rigid6(x, vehicle, body),  # type: ignore[arg-type]
+        rigid6_inverse=lambda x6: from_rigid6(x6, vehicle),
     )
 
 
@@ -334,180 +328,3 @@ def from_rigid6(x6: npt.ArrayLike, vehicle: Vehicle) -> Array:
     pos = x[0:3] + (C.T @ r_j) * np.array([1.0, 1.0, -1.0])
     v_j = x[6:9] + np.cross(x[9:12], r_j)
     return np.concatenate([pos, x[3:6], v_j, x[9:12], x[3:6], x[9:12]])
-
-
-@dataclass(frozen=True)
-class NinedofRun:
-    """An open-loop ``ninedof`` run.
-
-    Attributes
-    ----------
-    t : (N,) array
-        Time, s.
-    x : (N, 18) array
-        States.
-    u : (N, 2) array
-        Inputs held from each sample to the next.
-    wind : (3,) array
-        Constant wind, NEU, m/s.
-    """
-
-    t: Array
-    x: Array
-    u: Array
-    wind: Array
-
-
-def simulate_ninedof(
-    model: ParafoilModel,
-    x0: npt.ArrayLike,
-    segments: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),),
-    wind: npt.ArrayLike = (0.0, 0.0, 0.0),
-    t_final: float = 60.0,
-    dt: float = 0.01,
-) -> NinedofRun:
-    """Fixed-step RK4 run of any model (any ``nx``) with piecewise-constant inputs.
-
-    The same RK4 Functions as :func:`~mpc_parafoil.simulate.simulate`, chained with
-    ``mapaccum`` per input segment; no ground stop.
-
-    Parameters
-    ----------
-    model : ParafoilModel
-        Any formulation.
-    x0 : (nx,) array
-        Initial state.
-    segments : tuple of (t_start, delta_s, delta_a)
-        Inputs from each start time on (the first must start at 0 s).
-    wind : (3,) array
-        Constant wind, NEU, m/s.
-    t_final : float
-        Duration, s.
-    dt : float
-        Step, s.
-
-    Raises
-    ------
-    SimulationError
-        On bad arguments or a non-finite state.
-    """
-    x_, _, w_ = model.check_vectors(x0, np.zeros(model.nu), wind)
-    if not (np.isfinite(dt) and dt > 0.0 and np.isfinite(t_final) and t_final > 0.0):
-        raise SimulationError(f"dt, t_final: expected positive durations in s, got {dt}, {t_final}")
-    starts = [float(s[0]) for s in segments]
-    if not segments or starts[0] != 0.0 or np.any(np.diff(starts) <= 0.0):
-        raise SimulationError(f"segments: expected start times increasing from 0 s, got {starts}")
-    n_total = int(np.ceil(t_final / dt - 1e-9))
-    bounds = [min(n_total, round(s / dt)) for s in starts] + [n_total]
-    step = rk4_step(model)
-    xs, us = [x_[None, :]], []
-    for (_, ds, da), k0, k1 in zip(segments, bounds[:-1], bounds[1:], strict=True):
-        if k1 <= k0:
-            continue
-        u = np.clip([ds, da], model.input_lower, model.input_upper)
-        block = np.asarray(rk4_steps(step, k1 - k0)(xs[-1][-1], u, w_, dt)).T
-        xs.append(block)
-        us.append(np.tile(u, (k1 - k0, 1)))
-    X = np.vstack(xs)
-    if not np.all(np.isfinite(X)):
-        raise SimulationError(f"{model.formulation} run: expected finite states, got a divergence")
-    U = np.vstack([*us, us[-1][-1:]])
-    t = np.asarray(dt * np.arange(len(X)), dtype=np.float64)
-    return NinedofRun(t=t, x=X, u=U, wind=w_)
-
-
-def trim_ninedof(
-    model: ParafoilModel,
-    delta_s: float,
-    delta_a: float = 0.0,
-    *,
-    tol: float = 1e-10,
-    guess: npt.ArrayLike | None = None,
-) -> TrimPoint:
-    """Steady glide or steady turn of a ``ninedof`` model in still air, by Newton's method.
-
-    Unknowns: all states but position and canopy heading (``psi = 0``; ``psi_p`` is the relative
-    heading); equations: their derivatives zero, the payload heading rate equal to the canopy's.
-    The first guess is the ``rigid6`` trim of the same vehicle mapped by :func:`from_rigid6`.
-
-    Parameters
-    ----------
-    model : ParafoilModel
-        A ``ninedof`` model.
-    delta_s, delta_a : float
-        Brakes, in the input box.
-    tol : float
-        Max-abs residual to reach (SI units).
-    guess : (18,) array, optional
-        First guess instead of the mapped ``rigid6`` trim.
-
-    Raises
-    ------
-    TrimError
-        If the inputs are out of range or Newton's method fails.
-    """
-    _check(model)
-    from mpc_parafoil.model import build_model
-    from mpc_parafoil.trim import trim
-
-    lo, hi = model.input_lower, model.input_upper
-    for name, val, a, b in (("delta_s", delta_s, lo[0], hi[0]), ("delta_a", delta_a, lo[1], hi[1])):
-        if not (np.isfinite(val) and a <= val <= b):
-            raise TrimError(f"{name}: expected a value in [{a}, {b}], got {val}")
-    if guess is None:
-        rigid = trim(build_model(model.vehicle, "rigid6", model.options), delta_s, delta_a)
-        x_guess = from_rigid6(rigid.x, model.vehicle)
-    else:
-        x_guess = _vector(guess, 18, "guess")
-    idx = list(_TRIM_IDX)
-    z = ca.SX.sym("z", len(idx))
-    u = ca.SX.sym("u", 2)
-    x = ca.SX.zeros(18)
-    for k, i in enumerate(idx):
-        x[i] = z[k]
-    f = model.dynamics(x, u, ca.DM.zeros(3))
-    res = ca.vertcat(f[[3, 4, 6, 7, 8, 9, 10, 11, 12, 13]], f[14] - f[5], f[15:18])
-    solver = ca.rootfinder("ninedof_trim", "newton", ca.Function("g", [z, u], [res]),
-                           {"abstol": tol, "max_iter": 100, "error_on_fail": False})
-    z0 = x_guess[idx].copy()
-    z0[10] -= x_guess[5]  # relative heading
-    u0 = np.array([delta_s, delta_a], dtype=float)
-    zs = np.asarray(solver(z0, u0), dtype=float).ravel()
-    x_trim = np.zeros(18)
-    x_trim[idx] = zs
-    xd = model.xdot(x_trim, u0)
-    norm = float(np.max(np.abs(np.concatenate([xd[[3, 4, *range(6, 14)]], [xd[14] - xd[5]],
-                                                 xd[15:18]]))))
-    if not (np.isfinite(norm) and norm <= max(tol, 1e-9)):
-        raise TrimError(f"ninedof trim at delta_s = {delta_s}, delta_a = {delta_a}: expected a "
-                        f"residual <= {tol:g}, got {norm:.3g}")
-    V, alpha, beta = model.air(x_trim)
-    horiz, sink = float(np.hypot(xd[0], xd[1])), float(-xd[2])
-    return TrimPoint(
-        formulation="ninedof", vehicle=model.vehicle.name, x=x_trim, u=u0, airspeed=V,
-        alpha=alpha, beta=beta, glide_ratio=horiz / sink if sink > 0 else float("inf"),
-        sink_rate=sink, horizontal_speed=horiz, turn_rate=float(xd[5]), residual=norm,
-        iterations=int(solver.stats().get("iter_count", 0)),
-    )
-
-
-def linearize_ninedof(model: ParafoilModel, trim: TrimPoint) -> LinearModel:
-    """Exact linear model of ``ninedof`` about a trim point (position dropped, 15 states).
-
-    The body-axes :func:`~mpc_parafoil.linearize.linearize` of the model, which also keeps the
-    navigation states or turns the heading on request.
-
-    Parameters
-    ----------
-    model : ParafoilModel
-        A ``ninedof`` model.
-    trim : TrimPoint
-        From :func:`trim_ninedof` on the same model.
-
-    Returns
-    -------
-    LinearModel
-        States ``phi, theta, psi, u, v, w, p, q, r, phi_p, theta_p, psi_p, p_p, q_p, r_p``.
-    """
-    _check(model)
-    return linearize(model, trim)

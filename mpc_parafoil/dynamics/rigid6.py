@@ -32,7 +32,7 @@ from mpc_parafoil.frames import (
     ned_from_neu,
     neu_from_ned,
 )
-from mpc_parafoil.model import ModelOptions, make_functions, symbols
+from mpc_parafoil.model_base import ModelOptions, make_functions, symbols
 from mpc_parafoil.vehicle import Vehicle
 
 __all__ = ["apparent_mass_matrix", "build_rigid6", "mass_matrix"]

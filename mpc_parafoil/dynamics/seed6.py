@@ -31,7 +31,7 @@ from mpc_parafoil.frames import (
     ned_from_neu,
     neu_from_ned,
 )
-from mpc_parafoil.model import ModelOptions, make_functions, symbols
+from mpc_parafoil.model_base import ModelOptions, make_functions, symbols
 from mpc_parafoil.vehicle import Vehicle
 
 __all__ = ["build_seed6"]
