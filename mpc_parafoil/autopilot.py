@@ -46,8 +46,7 @@ from mpc_parafoil.guidance.reference import (
 from mpc_parafoil.linearize import wind_axes_state
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.navigation import Estimate
-from mpc_parafoil.polar import glide_polar
-from mpc_parafoil.trim import trim
+from mpc_parafoil.performance import performance
 
 __all__ = ["MPCAutopilot", "NMPCAutopilot", "PolePlacementAutopilot", "ReplanningAutopilot"]
 
@@ -76,7 +75,7 @@ class _SpeedTable:
     the wind triangle needs the speed the vehicle flies now, not the design point's."""
 
     def __init__(self, model: ParafoilModel) -> None:
-        polar = glide_polar(model, np.linspace(0.0, 1.0, 21))
+        polar = performance(model).speed_polar
         self.brakes = np.asarray(polar.delta_s)
         self.speeds = np.asarray(polar.horizontal_speed)
         self.sinks = np.asarray(polar.sink_rate)
@@ -177,7 +176,7 @@ class MPCAutopilot:
         self.glide = GlideSlopeHold(glide)
         self.lookahead = lookahead or LookaheadSettings()
         self.reference_method = reference_method
-        turns = abs(trim(model, s.design_brake, 1.0).turn_rate)
+        turns = abs(performance(model).trim(s.design_brake, 1.0).turn_rate)
         self.max_turn_rate = 0.8 * turns
         self._u_prev = np.array([s.design_brake, 0.0])
 
@@ -267,7 +266,7 @@ class PolePlacementAutopilot:
         self.horizontal_airspeed = self.speed(self.pp.settings.design_brake)
         self._last_brake = self.pp.settings.design_brake
         # glide ratio -> wind-axes alpha, on the branch from best glide to full brake
-        polar = glide_polar(model, np.linspace(0.0, 1.0, 21))
+        polar = performance(model).speed_polar
         g = np.asarray(polar.glide_ratio)
         best = int(np.argmax(g))
         alphas = np.array([wind_axes_state(tr.x)[2] for tr in polar.trims])
@@ -359,7 +358,7 @@ class NMPCAutopilot:
         self.lookahead = lookahead or LookaheadSettings()
         self.speed = _SpeedTable(model)
         self.horizontal_airspeed = self.speed(0.5)
-        self.max_turn_rate = 0.8 * abs(trim(model, 0.5, 1.0).turn_rate)
+        self.max_turn_rate = 0.8 * abs(performance(model).trim(0.5, 1.0).turn_rate)
         self._u_prev = np.array([0.5, 0.0])
 
     def reset(self) -> None:

@@ -40,10 +40,9 @@ from mpc_parafoil.guidance.planner import (
 )
 from mpc_parafoil.model import ParafoilModel, build_model
 from mpc_parafoil.navigation import ExtendedKalmanFilter, NavConfig, PerfectNavigation
-from mpc_parafoil.polar import glide_polar, turn_performance
+from mpc_parafoil.performance import performance
 from mpc_parafoil.sensors import SensorSuite
 from mpc_parafoil.simulate import release_state
-from mpc_parafoil.trim import trim
 from mpc_parafoil.vehicle import DEFAULT_VEHICLE, load_vehicle
 from mpc_parafoil.wind import wind_from_spec
 
@@ -235,7 +234,8 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
                             f"{controller!r}")
     s = scenario
     model = model or build_model(load_vehicle(s.vehicle), "rigid6")
-    envelope = envelope or GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
+    perf = performance(model)
+    envelope = envelope or GlideEnvelope.from_polar(perf.polar(), perf.turns)
     target = _target(s)
     rng = np.random.default_rng(s.seed)
     chi = s.approach_track
@@ -247,7 +247,8 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
                    ground_z + s.release_height])
     p0[:2] += rng.normal(0.0, s.dispersion, 2) if s.dispersion > 0 else 0.0
     mean_wind = wind_from_spec(speed=s.wind_speed, from_deg=s.wind_from).at(0.0, p0)
-    tp = trim(model, s.lmpc.design_brake)
+    design = {"lmpc": s.lmpc, "nmpc": s.nmpc, "pp": s.pole_placement}[controller]
+    tp = perf.trim(design.design_brake)  # the flown controller's design glide
     if s.release_heading_deg is None:
         heading, _ = wind_triangle(chi, mean_wind, tp.horizontal_speed)
     else:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 import casadi as ca
 import numpy as np
@@ -122,6 +122,10 @@ class ParafoilModel:
     rigid6_map, rigid6_inverse : callable or None
         A two-body formulation's maps ``(x, body) -> x6`` and ``x6 -> x`` to and from the
         ``rigid6`` state (set by the formulation; ``None`` for the 12-state ones).
+    memo : dict
+        Quantities derived from this model once, kept with it (its
+        :func:`~mpc_parafoil.performance.performance`); a new model, also one made by
+        ``dataclasses.replace``, starts empty.
     """
 
     formulation: str
@@ -141,6 +145,7 @@ class ParafoilModel:
         default=None, repr=False, compare=False)
     rigid6_inverse: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]] | None = field(
         default=None, repr=False, compare=False)
+    memo: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def nx(self) -> int:

@@ -52,6 +52,7 @@ from mpc_parafoil.frames import dcm_body_from_ned
 from mpc_parafoil.integrators import reference_integrator, rk4_step, rk4_steps
 from mpc_parafoil.jit import CompileError, NativeFunction, library
 from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.performance import STALL_FRACTION, performance
 from mpc_parafoil.trajectory import Trajectory
 
 __all__ = [
@@ -82,9 +83,6 @@ PITCH_MARGIN_DEG = 1.0
 PITCH_STATES: tuple[str, ...] = ("theta", "theta_p")
 """The 3-2-1 Euler pitch angles among the formulations' states (``ninedof``: canopy and
 payload)."""
-STALL_FRACTION = 0.5
-"""Default stall threshold as a fraction of the airspeed of the trimmed straight glide at full
-symmetric brake, the slowest steady flight (the vehicle files give no stall speed)."""
 MIN_AIRSPEED = 0.1  # m/s: below this the air-data angles are undefined
 AIR_BLOCK = 1000  # samples per native call of the compiled air-data map
 _F64 = 8  # bytes per float64
@@ -106,38 +104,14 @@ def _compile(f: ca.Function) -> tuple[ca.Function, NativeFunction | None]:
     return nat.function, nat
 
 
-_STALL_CACHE: dict[tuple[Any, ...], tuple[float, str]] = {}
-
-
-def _stall_reference(model: ParafoilModel) -> tuple[float, str]:
-    """``(threshold m/s, how it was set)``, cached per vehicle, formulation and options."""
-    key = (model.vehicle, model.formulation, model.options)
-    if key not in _STALL_CACHE:
-        if len(_STALL_CACHE) >= 64:  # e.g. a study drawing vehicle masses: keep it small
-            _STALL_CACHE.clear()
-        from mpc_parafoil.errors import TrimError
-        from mpc_parafoil.trim import trim
-
-        found: tuple[float, str] = (0.0, "no stall check: no trimmed glide at full or zero brake")
-        for brake in (1.0, 0.0):
-            try:
-                v = trim(model, brake, 0.0).airspeed
-            except TrimError:
-                continue
-            found = (STALL_FRACTION * v, f"{STALL_FRACTION:g} x the {v:.3f} m/s trimmed glide at "
-                                         f"delta_s = {brake:g}")
-            break
-        _STALL_CACHE[key] = found
-    return _STALL_CACHE[key]
-
-
 def default_stall_airspeed(model: ParafoilModel) -> float:
     """The default stall threshold of a model: :data:`STALL_FRACTION` times the airspeed of its
     trimmed straight glide at full symmetric brake, m/s.
 
-    The trim is computed once per vehicle, formulation and options. When there is no trimmed
-    glide at full brake the one at zero brake is used, and when there is none at all (e.g.
-    ``seed6`` with the Munk moment, which diverges in pitch) the threshold is 0 (no stall check).
+    The trim is computed once per model (:func:`~mpc_parafoil.performance.performance`).
+    When there is no trimmed glide at full brake the one at zero brake is used, and when there
+    is none at all (e.g. ``seed6`` with the Munk moment, which diverges in pitch) the threshold
+    is 0 (no stall check).
 
     Parameters
     ----------
@@ -149,7 +123,7 @@ def default_stall_airspeed(model: ParafoilModel) -> float:
     float
         Canopy airspeed, m/s.
     """
-    return _stall_reference(model)[0]
+    return performance(model).stall_airspeed
 
 
 @dataclass(frozen=True)
@@ -371,7 +345,7 @@ class Simulator:
         self._limits = [(np.array(cols), limit) for cols, limit in (
             (self._speed_cols, DIVERGENCE_SPEED), (self._rate_cols, DIVERGENCE_RATE)) if cols]
         if stall_airspeed is None:
-            self.stall_airspeed, self._stall_note = _stall_reference(model)
+            self.stall_airspeed, self._stall_note = performance(model).stall_reference
         else:
             self.stall_airspeed = float(stall_airspeed)
             self._stall_note = "as given"

@@ -56,7 +56,7 @@ from mpc_parafoil.control.base import (
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.linearize import LinearModel, lateral_model, linearize
 from mpc_parafoil.model import STATE_NAMES, ParafoilModel
-from mpc_parafoil.trim import trim
+from mpc_parafoil.performance import performance
 
 if TYPE_CHECKING:
     from mpc_parafoil.navigation import Estimate
@@ -192,7 +192,7 @@ class LinearMPC(LateralStep):
                  lateral: LinearModel | None = None) -> None:
         self.settings = s = settings or LinearMPCSettings()
         if lateral is None:
-            tp = trim(model, s.design_brake, 0.0)
+            tp = performance(model).trim(s.design_brake, 0.0)
             lateral = lateral_model(linearize(model, tp, "body"))
         if lateral.state_names != STATES or lateral.input_names != ("delta_a",):
             raise SolverError(f"lateral: expected states ['phi', 'psi', 'p', 'r'] and input "

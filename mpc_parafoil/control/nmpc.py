@@ -81,7 +81,8 @@ from mpc_parafoil.control.base import (
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.stiffness import StepLimit, rk4_step_limit
+from mpc_parafoil.performance import performance
+from mpc_parafoil.stiffness import StepLimit
 
 if TYPE_CHECKING:
     from mpc_parafoil.navigation import Estimate
@@ -378,7 +379,7 @@ class NonlinearMPC(PathStep):
                               f"nu = {model.nu}")
         self.model = model
         self.settings = s = settings or NMPCSettings()
-        self.step_limit = rk4_step_limit(model, s.trim_brakes())
+        self.step_limit = performance(model).step_limit(s.trim_brakes())
         self.substeps = stable_substeps(s, self.step_limit, model.vehicle.name)
         N = s.horizon
         self.nw = NX * (N + 1) + NU * N + 2 * N

@@ -46,7 +46,8 @@ from mpc_parafoil.errors import ModelError, SolverError
 from mpc_parafoil.frames import dcm_body_from_ned
 from mpc_parafoil.linearize import WIND_STATES, LinearModel, discretize, linearize, wind_axes_state
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.polar import GlidePolar, glide_polar
+from mpc_parafoil.performance import performance
+from mpc_parafoil.polar import GlidePolar
 from mpc_parafoil.trim import trim
 
 if TYPE_CHECKING:
@@ -364,7 +365,7 @@ def alpha_for_glide_ratio(model: ParafoilModel, glide_ratio: float,
     ModelError
         If ``polar`` is of another model or ``glide_ratio`` is outside its range.
     """
-    polar = polar if polar is not None else glide_polar(model)
+    polar = polar if polar is not None else performance(model).polar()
     if (polar.formulation, polar.vehicle) != (model.formulation, model.vehicle.name):
         raise ModelError(f"polar: expected a polar of {model.formulation} on "
                          f"{model.vehicle.name}, got one of {polar.formulation} on "
@@ -512,7 +513,7 @@ class PolePlacement:
                               f"got {lo.tolist()} .. {hi.tolist()}")
         self.u_lower, self.u_upper = lo, hi
         if linear is None:
-            linear = linearize(model, trim(model, s.design_brake, 0.0), "wind")
+            linear = linearize(model, performance(model).trim(s.design_brake, 0.0), "wind")
         where = f"PolePlacement on {linear.vehicle} ({linear.formulation})"
         if linear.state_names != WIND_STATES or linear.input_names != INPUTS or \
                 linear.dt is not None:
