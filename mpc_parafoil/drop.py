@@ -28,7 +28,8 @@ from mpc_parafoil.control.nmpc import NMPCSettings
 from mpc_parafoil.control.pole_placement import PolePlacementSettings
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.faults import Fault, with_seed
-from mpc_parafoil.flight import FlightLog, flight_metrics, fly
+from mpc_parafoil.flight import fly
+from mpc_parafoil.flightlog import FlightLog, flight_metrics
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
 from mpc_parafoil.guidance.planner import (
     GroundTarget,

@@ -54,6 +54,7 @@ from mpc_parafoil.jit import CompileError, NativeFunction, library
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.performance import STALL_FRACTION, performance
 from mpc_parafoil.trajectory import Trajectory
+from mpc_parafoil.wind import wind_source
 
 __all__ = [
     "PITCH_MARGIN_DEG",
@@ -241,25 +242,16 @@ def release_state(
 
 
 def wind_function(wind: WindLike) -> tuple[Callable[[float, Array], Array], Array | None]:
-    """Any accepted wind form as ``w(t, position) -> (3,)``, plus the vector when constant.
+    """Any accepted wind form as ``w(t, position) -> (3,)``, plus the vector when constant
+    (:func:`~mpc_parafoil.wind.wind_source`, as a pair).
 
     Parameters
     ----------
     wind : None, (3,) array, callable or object with ``at(t, position)``
         North-east-up wind, m/s.
     """
-    if wind is None:
-        const = np.zeros(3)
-        return (lambda t, pos: const), const
-    if hasattr(wind, "at"):
-        return (lambda t, pos: np.asarray(wind.at(t, pos), dtype=float)), None
-    if callable(wind):
-        return (lambda t, pos: np.asarray(wind(t, pos), dtype=float)), None
-    const = np.asarray(wind, dtype=float).ravel()
-    if const.size != 3 or not np.all(np.isfinite(const)):
-        raise SimulationError(f"wind: expected 3 finite north-east-up components in m/s, "
-                              f"got {np.asarray(wind).tolist()}")
-    return (lambda t, pos: const), const
+    source = wind_source(wind)
+    return source.at, source.constant
 
 
 def _control_function(

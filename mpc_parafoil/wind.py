@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -40,15 +41,27 @@ from mpc_parafoil._wind_common import (
     _time,
     _validate,
 )
-from mpc_parafoil.errors import WindError
+from mpc_parafoil.errors import SimulationError, WindError
 
 if TYPE_CHECKING:
     from mpc_parafoil.turbulence import LEVELS, DrydenTurbulence, dryden_parameters
 
 __all__ = [
-    "FT", "KNOT", "LEVELS", "CompositeWind", "ConstantWind", "DrydenTurbulence", "LogShear",
-    "OneMinusCosineGust", "PowerLawShear", "WindField", "dryden_parameters", "gusts",
+    "FT",
+    "KNOT",
+    "LEVELS",
+    "CompositeWind",
+    "ConstantWind",
+    "DrydenTurbulence",
+    "LogShear",
+    "OneMinusCosineGust",
+    "PowerLawShear",
+    "WindField",
+    "WindSource",
+    "dryden_parameters",
+    "gusts",
     "wind_from_spec",
+    "wind_source",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -463,3 +476,48 @@ def wind_from_spec(
             from_deg=from_deg, level=turbulence,
         ))
     return CompositeWind(tuple(parts))
+
+
+@dataclass(frozen=True)
+class WindSource:
+    """Any accepted wind form, normalised: ``at(t, position) -> (3,)`` NEU m/s, and the vector
+    when the wind is constant (the simulator's fast path).
+
+    Attributes
+    ----------
+    at : callable
+        ``at(t, position) -> (3,) array``: the wind at time ``t`` (s) and NEU position (m).
+    constant : (3,) array or None
+        The wind when it is one constant vector, else ``None``.
+    """
+
+    at: Callable[[float, npt.NDArray[np.float64]], npt.NDArray[np.float64]]
+    constant: npt.NDArray[np.float64] | None = None
+
+
+def wind_source(wind: Any) -> WindSource:
+    """Normalise a wind given as ``None`` (still air), a (3,) vector, a callable
+    ``w(t, position)`` or a :class:`WindField` (any object with ``at(t, position)``).
+
+    Parameters
+    ----------
+    wind : None, (3,) array, callable or object with ``at(t, position)``
+        North-east-up wind, m/s.
+
+    Raises
+    ------
+    SimulationError
+        If a vector is not 3 finite components.
+    """
+    if wind is None:
+        const = np.zeros(3)
+        return WindSource(lambda t, pos: const, const)
+    if hasattr(wind, "at"):
+        return WindSource(lambda t, pos: np.asarray(wind.at(t, pos), dtype=float))
+    if callable(wind):
+        return WindSource(lambda t, pos: np.asarray(wind(t, pos), dtype=float))
+    const = np.asarray(wind, dtype=float).ravel()
+    if const.size != 3 or not np.all(np.isfinite(const)):
+        raise SimulationError(f"wind: expected 3 finite north-east-up components in m/s, "
+                              f"got {np.asarray(wind).tolist()}")
+    return WindSource(lambda t, pos: const, const)
