@@ -12,6 +12,11 @@ the default vehicle's data do not move the fingerprints.
 
 ``python tests/renovation_fingerprints.py`` rewrites ``tests/data/renovation_baseline.json``; run
 it only on a commit whose numbers are the reference (it was recorded before the restructuring).
+Two entries were re-recorded since, each for a change of numbers made on purpose elsewhere:
+``nmpc_osqp/pf_nmpc.c`` (the generated OSQP path maps the inaccurate infeasibility statuses as
+the shared status map does) and the ``lmpc_light_realistic`` drop (the EKF's prediction with
+chained sub-step Jacobians, merged from the branch that made it: equal to rounding, so the
+estimated drop moves in the last bits).
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 
