@@ -1,4 +1,6 @@
-"""Private: argparse ``type`` converters and constants shared by the command-line modules.
+"""Private: the argparse pieces shared by the command-line modules (``cli``, the ``study`` and
+``codegen`` commands): the one-line :class:`Parser` and its :class:`UsageError`, :func:`fail`,
+``type`` converters and constants.
 
 Light on purpose (standard library only): the parser is built from it before any command
 runs, so ``--help``, ``--version`` and refused arguments need no numerical import.
@@ -8,10 +10,12 @@ from __future__ import annotations
 
 import argparse
 import re
+import sys
 from collections.abc import Callable
+from typing import NoReturn
 
-__all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_OK", "PROG", "SEED_VEHICLE", "count",
-           "with_remedy"]
+__all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_OK", "PROG", "SEED_VEHICLE", "Parser",
+           "UsageError", "count", "fail", "with_remedy"]
 
 PROG = "mpc-parafoil"
 EXIT_OK = 0
@@ -20,6 +24,23 @@ EXIT_BROKEN_PIPE = 1
 
 SEED_VEHICLE = "seed-2006-verbatim"
 """Vehicle flown by ``seed6`` in ``simulate --compare``."""
+
+
+class UsageError(Exception):
+    """Raised by :class:`Parser` instead of exiting, so that the command returns the code."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line and do not exit the interpreter."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def fail(message: str) -> int:
+    """Print ``mpc-parafoil: error: <message>`` (one line) on standard error; returns 2."""
+    print(f"{PROG}: error: {' '.join(message.split())}", file=sys.stderr)
+    return EXIT_ERROR
 
 
 def count(what: str, low: int) -> Callable[[str], int]:

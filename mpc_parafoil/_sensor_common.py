@@ -16,9 +16,10 @@ import numpy.typing as npt
 
 from mpc_parafoil._checks import is_finite
 from mpc_parafoil.errors import SensorError
+from mpc_parafoil.model_base import STATE_NAMES
 
 Array = npt.NDArray[np.float64]
-NX = 12  # state length
+NX = len(STATE_NAMES)  # state length
 
 
 def _fail(owner: str, name: str, expected: str, got: Any) -> SensorError:

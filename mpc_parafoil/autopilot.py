@@ -44,7 +44,7 @@ from mpc_parafoil.guidance.reference import (
     position_reference,
 )
 from mpc_parafoil.linearize import wind_axes_state
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import STATE_NAMES, ParafoilModel
 from mpc_parafoil.navigation import Estimate
 from mpc_parafoil.performance import performance
 
@@ -52,12 +52,13 @@ __all__ = ["MPCAutopilot", "NMPCAutopilot", "PolePlacementAutopilot", "Replannin
 
 Array = npt.NDArray[np.float64]
 T = TypeVar("T")
+PSI = STATE_NAMES.index("psi")  # the heading's place in the model state
 
 
 def _references(heading_ref: float, estimate: Estimate, cmd: LookaheadCommand,
                 **extra: float) -> dict[str, float]:
     """What every autopilot logs: heading and its reference, and the path errors."""
-    return {"heading_ref": heading_ref, "heading": float(estimate.x[5]),
+    return {"heading_ref": heading_ref, "heading": float(estimate.x[PSI]),
             "cross_track": cmd.cross_track, "altitude_error": cmd.altitude_error,
             "along": cmd.along, **extra}
 
@@ -461,7 +462,7 @@ class ReplanningAutopilot:
         """
         if t >= self._next - 1e-9:
             self._next = t + self.every
-            new = self.replanner.update(t, estimate.x[:3], float(estimate.x[5]),
+            new = self.replanner.update(t, estimate.x[:3], float(estimate.x[PSI]),
                                         estimate.wind, self.plan)
             if new is not self.plan:
                 self.plan = new

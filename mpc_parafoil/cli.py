@@ -43,7 +43,6 @@ import re
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import NoReturn
 
 import numpy as np
 
@@ -54,7 +53,10 @@ from mpc_parafoil._argtypes import (
     EXIT_OK,
     PROG,
     SEED_VEHICLE,
+    Parser,
+    UsageError,
     count,
+    fail,
     with_remedy,
 )
 from mpc_parafoil.codegen import command as codegen_command
@@ -68,17 +70,6 @@ __all__ = ["EXIT_ERROR", "EXIT_OK", "PROG", "build_parser", "main"]
 FORMULATIONS = ("rigid6", "seed6", "ninedof")
 """The choices of ``--formulation``: :data:`mpc_parafoil.model.FORMULATIONS`, spelled here so
 that the parser is built without CasADi (a test holds the two equal)."""
-
-
-class _UsageError(Exception):
-    """Raised by the parser instead of exiting, so that :func:`main` returns the code."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` whose errors are one line and do not exit the interpreter."""
-
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(f"{message} (see '{self.prog} --help')")
 
 
 # ---------------------------------------------------------------------------- argument types
@@ -203,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
-    parser = _Parser(prog=PROG, description="Model-predictive-control toolkit for guided "
+    parser = Parser(prog=PROG, description="Model-predictive-control toolkit for guided "
                                             "ram-air parafoils.")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -399,11 +390,6 @@ def _silence_stdout() -> None:
         pass
 
 
-def _fail(message: str) -> int:
-    print(f"{PROG}: error: {' '.join(message.split())}", file=sys.stderr)
-    return EXIT_ERROR
-
-
 _NEGATIVE_LIST = re.compile(r"-\d[\d.eE+-]*(,[-+\d.eE]+)+")
 
 
@@ -441,19 +427,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(_join_negative_lists(args_list))
-    except _UsageError as exc:
-        return _fail(str(exc))
+    except UsageError as exc:
+        return fail(str(exc))
     except SystemExit as exc:  # --help and --version
         return exc.code if isinstance(exc.code, int) else EXIT_OK
     try:
         code: int = args.handler(args, args_list)
     except MpcParafoilError as exc:
-        return _fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
+        return fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
     except BrokenPipeError:  # stdout closed early (``| head``): stop quietly
         _silence_stdout()
         return EXIT_BROKEN_PIPE
     except OSError as exc:  # an output folder or file that cannot be written
-        return _fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
+        return fail(with_remedy(" ".join(str(exc).split()), exc, args.command))
     return code
 
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import shlex
 from collections.abc import Sequence
@@ -25,6 +24,7 @@ from mpc_parafoil.guidance.planner import (
     WindowTarget,
     plan,
 )
+from mpc_parafoil.jsonio import print_json, to_json
 from mpc_parafoil.linearize import linearize
 from mpc_parafoil.model import ModelOptions, ParafoilModel, build_model
 from mpc_parafoil.modes import linear_report
@@ -62,21 +62,6 @@ _TRIM_UNITS: dict[str, str] = {
 
 
 # ---------------------------------------------------------------------------- helpers
-def _jsonable(value: Any) -> Any:
-    """Replace non-finite floats by ``None`` so that the output is strict JSON."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    return value
-
-
-def _print_json(obj: Any) -> None:
-    print(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
-
-
 def _model(vehicle: str | Path, formulation: str, munk: bool) -> ParafoilModel:
     return build_model(load_vehicle(vehicle), formulation, ModelOptions(munk_moment=munk))
 
@@ -195,11 +180,11 @@ def cmd_simulate(args: argparse.Namespace, argv: Sequence[str]) -> int:
     summary_path = out / "summary.json"
     outputs.append(summary_path)
     summary["outputs"] = [str(p) for p in outputs]
-    summary_path.write_text(json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n",
+    summary_path.write_text(to_json(summary) + "\n",
                             encoding="utf-8")
 
     if args.json:
-        _print_json(summary)
+        print_json(summary)
         return EXIT_OK
     print(f"{summary['formulation']} on {summary['vehicle']}: delta_s = {args.brake:g}, "
           f"delta_a = {args.aileron:g}, release at {args.altitude:g} m, dt = {args.dt:g} s "
@@ -218,7 +203,7 @@ def cmd_trim(args: argparse.Namespace, argv: Sequence[str]) -> int:
     model = _model(args.vehicle, args.formulation, args.munk)
     point = trim(model, args.brake, args.aileron).to_dict()
     if args.json:
-        _print_json(point)
+        print_json(point)
         return EXIT_OK
     print(f"trim of {model.vehicle.name} ({model.formulation}) at delta_s = {args.brake:g}, "
           f"delta_a = {args.aileron:g}")
@@ -271,10 +256,10 @@ def cmd_polar(args: argparse.Namespace, argv: Sequence[str]) -> int:
     }
     path = out / "polar.json"
     result["outputs"] = [str(p) for p in [*outputs, path]]
-    path.write_text(json.dumps(_jsonable(result), indent=2, allow_nan=False) + "\n",
+    path.write_text(to_json(result) + "\n",
                     encoding="utf-8")
     if args.json:
-        _print_json(result)
+        print_json(result)
         return EXIT_OK
     limits = result["limits"]
     print(f"glide polar of {polar.vehicle} ({polar.formulation}), {len(polar)} brake settings")
@@ -304,7 +289,7 @@ def cmd_linearize(args: argparse.Namespace, argv: Sequence[str]) -> int:
     if disc is not None:
         report.update(Ad=disc.A.tolist(), Bd=disc.B.tolist(), dt=args.dt)
     if args.json:
-        _print_json(report)
+        print_json(report)
         return EXIT_OK
     print(f"linearization of {model.vehicle.name} ({model.formulation}) at delta_s = "
           f"{args.brake:g}, delta_a = {args.aileron:g}: {args.axes} axes, {lin.nx} states "
@@ -351,10 +336,10 @@ def cmd_plan(args: argparse.Namespace, argv: Sequence[str]) -> int:
     doc["command"] = shlex.join([PROG, *argv])
     path = out / "plan.json"
     doc["outputs"] = [str(p) for p in [*outputs, path]]
-    path.write_text(json.dumps(_jsonable(doc), indent=2, allow_nan=False) + "\n",
+    path.write_text(to_json(doc) + "\n",
                     encoding="utf-8")
     if args.json:
-        _print_json(doc)
+        print_json(doc)
         return EXIT_OK
     what = (f"window at {_fmt(target.centre.tolist())} m, normal {target.normal_deg:g} deg"
             if isinstance(target, WindowTarget) else
@@ -454,10 +439,10 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
     summary_path = out / "drop.json"
     outputs.append(summary_path)
     summary["outputs"] = [str(p) for p in outputs]
-    summary_path.write_text(json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n",
+    summary_path.write_text(to_json(summary) + "\n",
                             encoding="utf-8")
     if args.json:
-        _print_json(rows[0] if len(rows) == 1 else summary)
+        print_json(rows[0] if len(rows) == 1 else summary)
         return EXIT_OK
     print(f"guided drop of {scenario.vehicle}: {scenario.target} target, released "
           f"{scenario.release_height:g} m above and {scenario.release_distance:g} m before it, "
@@ -487,7 +472,7 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
 def cmd_vehicles(args: argparse.Namespace, argv: Sequence[str]) -> int:
     listing = {name: load_vehicle(name).description for name in available_vehicles()}
     if args.json:
-        _print_json(listing)
+        print_json(listing)
         return EXIT_OK
     width = max((len(n) for n in listing), default=0)
     for name, description in listing.items():

@@ -120,8 +120,9 @@ class ParafoilModel:
     input_lower, input_upper : (2,) array
         Input box: ``delta_s`` in [0, 1], ``delta_a`` in [-1, 1].
     rigid6_map, rigid6_inverse : callable or None
-        A two-body formulation's maps ``(x, body) -> x6`` and ``x6 -> x`` to and from the
-        ``rigid6`` state (set by the formulation; ``None`` for the 12-state ones).
+        A two-body formulation's maps ``(x, vehicle, body) -> x6`` and ``(x6, vehicle) -> x``
+        to and from the ``rigid6`` state (set by the formulation; ``None`` for the 12-state
+        ones).
     memo : dict
         Quantities derived from this model once, kept with it (its
         :func:`~mpc_parafoil.performance.performance`); a new model, also one made by
@@ -141,9 +142,9 @@ class ParafoilModel:
     state_upper: npt.NDArray[np.float64] = field(default_factory=lambda: STATE_UPPER.copy())
     input_lower: npt.NDArray[np.float64] = field(default_factory=lambda: INPUT_LOWER.copy())
     input_upper: npt.NDArray[np.float64] = field(default_factory=lambda: INPUT_UPPER.copy())
-    rigid6_map: Callable[[npt.NDArray[np.float64], str], npt.NDArray[np.float64]] | None = field(
+    rigid6_map: Callable[..., npt.NDArray[np.float64]] | None = field(
         default=None, repr=False, compare=False)
-    rigid6_inverse: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]] | None = field(
+    rigid6_inverse: Callable[..., npt.NDArray[np.float64]] | None = field(
         default=None, repr=False, compare=False)
     memo: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -212,7 +213,7 @@ class ParafoilModel:
         if self.rigid6_map is None:
             raise ModelError(f"to_rigid6: expected the {self.formulation} model's map to "
                              f"rigid6 (set by its formulation), got none")
-        return self.rigid6_map(x_, body)
+        return self.rigid6_map(x_, self.vehicle, body)
 
     def from_rigid6(self, x6: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """The state of this model for a ``rigid6`` state (12,), e.g. a release state.
@@ -233,7 +234,7 @@ class ParafoilModel:
         if self.rigid6_inverse is None:
             raise ModelError(f"from_rigid6: expected the {self.formulation} model's map from "
                              f"rigid6 (set by its formulation), got none")
-        return self.rigid6_inverse(arr)
+        return self.rigid6_inverse(arr, self.vehicle)
 
     def check_vectors(
         self, x: npt.ArrayLike, u: npt.ArrayLike, wind: npt.ArrayLike

@@ -21,7 +21,7 @@ import numpy.typing as npt
 
 from mpc_parafoil._wind_common import _DIRECTION, _SPEED, _downwind, _set, _time, _validate
 from mpc_parafoil.errors import WindError
-from mpc_parafoil.wind import FT, KNOT, WindField
+from mpc_parafoil.wind_base import FT, KNOT, WindField
 
 __all__ = ["LEVELS", "DrydenTurbulence", "dryden_parameters"]
 

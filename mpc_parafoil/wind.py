@@ -23,10 +23,10 @@ combines both. See ``docs/wind.md``.
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
+from abc import abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -42,9 +42,8 @@ from mpc_parafoil._wind_common import (
     _validate,
 )
 from mpc_parafoil.errors import SimulationError, WindError
-
-if TYPE_CHECKING:
-    from mpc_parafoil.turbulence import LEVELS, DrydenTurbulence, dryden_parameters
+from mpc_parafoil.turbulence import LEVELS, DrydenTurbulence, dryden_parameters
+from mpc_parafoil.wind_base import FT, KNOT, CompositeWind, WindField
 
 __all__ = [
     "FT",
@@ -66,109 +65,6 @@ __all__ = [
 
 Array = npt.NDArray[np.float64]
 
-FT = 0.3048
-"""One foot, m."""
-KNOT = 1852.0 / 3600.0
-"""One knot, m/s."""
-
-
-# --------------------------------------------------------------------------- re-exports
-_FROM_TURBULENCE = frozenset({"LEVELS", "DrydenTurbulence", "dryden_parameters"})
-
-
-def __getattr__(name: str) -> Any:
-    """The names re-exported from :mod:`mpc_parafoil.turbulence`, imported on first use.
-
-    A top-level import would be circular: ``turbulence`` subclasses :class:`WindField`.
-    """
-    if name in _FROM_TURBULENCE:
-        from mpc_parafoil import turbulence
-
-        value = getattr(turbulence, name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | _FROM_TURBULENCE)
-
-
-# ------------------------------------------------------------------------------------- base
-class WindField(ABC):
-    """A wind field: ``at(t, position)`` is the air velocity, north-east-up, m/s.
-
-    Subclasses are frozen dataclasses. ``a + b`` of two fields (or of a field and any object
-    with an ``at`` method) is a :class:`CompositeWind`; ``sum(fields)`` works too.
-    """
-
-    @abstractmethod
-    def at(self, t: float, position: npt.ArrayLike) -> Array:
-        """Air velocity at time ``t`` (s) and position ``(pN, pE, pU)`` (m).
-
-        Parameters
-        ----------
-        t : float
-            Time since release, s.
-        position : (3,) array
-            North, east, up position, m (up = altitude above the ground).
-
-        Returns
-        -------
-        (3,) array
-            North, east, up velocity of the air, m/s.
-        """
-
-    def __add__(self, other: object) -> CompositeWind:
-        if not callable(getattr(other, "at", None)):
-            return NotImplemented
-        return CompositeWind((self, other))  # type: ignore[arg-type]
-
-    def __radd__(self, other: object) -> WindField:
-        if isinstance(other, int) and not isinstance(other, bool) and other == 0:
-            return self  # sum(fields) starts from 0
-        if not callable(getattr(other, "at", None)):
-            return NotImplemented
-        return CompositeWind((other, self))  # type: ignore[arg-type]
-
-
-@dataclass(frozen=True)
-class CompositeWind(WindField):
-    """The sum of several wind fields.
-
-    Attributes
-    ----------
-    parts : tuple of WindField
-        The summed fields (any objects with ``at(t, position)``); nested composites are
-        flattened.
-    """
-
-    parts: tuple[WindField, ...]
-
-    def __post_init__(self) -> None:
-        parts = tuple(self.parts) if isinstance(self.parts, list | tuple) else None
-        if not parts:
-            raise WindError(f"CompositeWind.parts: expected a non-empty tuple of wind fields, "
-                            f"got {self.parts!r}")
-        flat: list[WindField] = []
-        for i, part in enumerate(parts):
-            if isinstance(part, CompositeWind):
-                flat.extend(part.parts)
-            elif callable(getattr(part, "at", None)):
-                flat.append(part)
-            else:
-                raise WindError(f"CompositeWind.parts[{i}]: expected a wind field with "
-                                f"at(t, position), got {type(part).__name__}")
-        _set(self, "parts", tuple(flat))
-
-    def at(self, t: float, position: npt.ArrayLike) -> Array:
-        total = np.zeros(3)
-        for part in self.parts:
-            total += np.asarray(part.at(t, position), dtype=float)
-        return total
-
-
-# ------------------------------------------------------------------------- mean wind, shear
 @dataclass(frozen=True)
 class ConstantWind(WindField):
     """Uniform, steady wind.

@@ -9,6 +9,7 @@ import pytest
 from readme_commands import DOCS, ROOT, commands
 
 from mpc_parafoil import cli
+from mpc_parafoil._argtypes import UsageError
 
 CASES = [pytest.param(doc, argv, id=f"{doc}:{' '.join(argv)[:60]}")
          for doc in DOCS for argv in commands(doc)]
@@ -24,7 +25,7 @@ def test_the_docs_show_commands() -> None:
 def test_command_parses_and_its_inputs_exist(doc: str, argv: list[str]) -> None:
     try:
         args = cli.build_parser().parse_args(cli._join_negative_lists(argv))
-    except cli._UsageError as exc:
+    except UsageError as exc:
         pytest.fail(f"{doc}: 'mpc-parafoil {' '.join(argv)}' is refused: {exc}")
     for name in ("settings", "file"):
         path = getattr(args, name, None)

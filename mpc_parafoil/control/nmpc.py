@@ -80,7 +80,7 @@ from mpc_parafoil.control.base import (
 )
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.errors import SolverError
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES, ParafoilModel
 from mpc_parafoil.performance import performance
 from mpc_parafoil.stiffness import StepLimit
 
@@ -90,7 +90,7 @@ if TYPE_CHECKING:
 __all__ = ["NMPCSettings", "NonlinearMPC", "PathStep", "parameter_layout", "stable_substeps"]
 
 Array = npt.NDArray[np.float64]
-NX, NU = 12, 2
+NX, NU = len(STATE_NAMES), len(INPUT_NAMES)
 MAX_HORIZON = 200  # intervals (50 s at 0.25 s): the condensing is O(N^2), the codegen larger
 REG = 1e-9  # Levenberg-Marquardt term on the step, see _build
 AUTO_SUBSTEP = 0.02  # s: sub-step used when substeps = 0 (automatic), unless the model needs less

@@ -192,8 +192,7 @@ def build_ninedof(vehicle: Vehicle, options: ModelOptions) -> ParafoilModel:
         formulation="ninedof", vehicle=vehicle, options=options, dynamics=dyn, air_data=air,
         state_names=NINEDOF_STATE_NAMES, state_units=NINEDOF_STATE_UNITS,
         state_lower=_LOWER.copy(), state_upper=-_LOWER,
-        rigid6_map=lambda x, body: to_rigid6(x, vehicle, body),  # type: ignore[arg-type]
-        rigid6_inverse=lambda x6: from_rigid6(x6, vehicle),
+        rigid6_map=to_rigid6, rigid6_inverse=from_rigid6,
     )
 
 

@@ -24,12 +24,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from mpc_parafoil._argtypes import count
+from mpc_parafoil._argtypes import PROG, Parser, UsageError, count, fail
 from mpc_parafoil.errors import MpcParafoilError, StudyError
+from mpc_parafoil.jsonio import print_json, to_json
 
 __all__ = ["add_parser", "main", "run"]
 
-PROG = "mpc-parafoil"
 EXIT_INTERRUPTED = 130
 
 
@@ -82,12 +82,6 @@ def add_parser(subparsers: Any) -> None:
     rep.set_defaults(handler=run)
 
 
-def _print_json(obj: Any) -> None:
-    from mpc_parafoil.montecarlo.report import jsonable
-
-    print(json.dumps(jsonable(obj), indent=2, allow_nan=False))
-
-
 def _run(args: argparse.Namespace, command: str) -> int:
     from mpc_parafoil.montecarlo.executors import open_executor
     from mpc_parafoil.montecarlo.runner import run_study
@@ -112,7 +106,7 @@ def _run(args: argparse.Namespace, command: str) -> int:
               f"run the same command again to resume", file=sys.stderr)
         return EXIT_INTERRUPTED
     if args.json:
-        _print_json(result.summary)
+        print_json(result.summary)
         return 0
     s = result.summary
     print(f"study {study.name}: {s['drops']} drops ({result.flown} flown now in "
@@ -198,10 +192,10 @@ def _replay(args: argparse.Namespace, command: str) -> int:
     report = {"drop": args.drop, "controller": task.label, "seed": task.seed,
               "values": dict(task.values), "matches_recorded": same, "command": command,
               "row": row, "outputs": [str(p) for p in files]}
-    (out / "replay.json").write_text(json.dumps(_jsonable(report), indent=2) + "\n",
+    (out / "replay.json").write_text(to_json(report) + "\n",
                                      encoding="utf-8")
     if args.json:
-        _print_json(report)
+        print_json(report)
         return 0
     state = {None: "not recorded yet", True: "matches", False: "DIFFERS from"}[same]
     print(f"drop {args.drop} ({task.label}, seed {task.seed}, {dict(task.values)}): "
@@ -209,12 +203,6 @@ def _replay(args: argparse.Namespace, command: str) -> int:
           f"{state} the recorded row")
     print(f"  wrote {len(files) + 1} files to {out}")
     return 0
-
-
-def _jsonable(value: Any) -> Any:
-    from mpc_parafoil.montecarlo.report import jsonable
-
-    return jsonable(value)
 
 
 def run(args: argparse.Namespace, argv: Sequence[str] | None = None) -> int:
@@ -255,18 +243,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 on success; 2 after printing ``mpc-parafoil: error: <message>`` on a bad argument or
         a package error.
     """
-    from mpc_parafoil import cli
-
     args_list = list(sys.argv[1:] if argv is None else argv)
-    parser = cli._Parser(prog=PROG)
+    parser = Parser(prog=PROG)
     add_parser(parser.add_subparsers(dest="command", metavar="COMMAND", required=True))
     try:
         args = parser.parse_args(args_list)
-    except cli._UsageError as exc:
-        return cli._fail(str(exc))
+    except UsageError as exc:
+        return fail(str(exc))
     except SystemExit as exc:  # --help
         return exc.code if isinstance(exc.code, int) else 0
     try:
         return run(args, args_list)
     except (MpcParafoilError, OSError) as exc:
-        return cli._fail(str(exc))
+        return fail(str(exc))

@@ -7,30 +7,10 @@ import math
 from pathlib import Path
 from typing import Any
 
+from mpc_parafoil.jsonio import jsonable
 from mpc_parafoil.montecarlo.schema import Study
 
 __all__ = ["jsonable", "write_report"]
-
-
-def jsonable(value: Any) -> Any:
-    """Replace non-finite floats by ``None`` (strict JSON), recursively.
-
-    Parameters
-    ----------
-    value : object
-        Floats, dicts, lists, tuples and anything else (kept).
-
-    Returns
-    -------
-    object
-    """
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [jsonable(v) for v in value]
-    return value
 
 
 def _f(value: Any, digits: int = 3) -> str:
