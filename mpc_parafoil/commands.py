@@ -398,7 +398,7 @@ def _drop_settings(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from mpc_parafoil.drop import DropScenario, run_drop
-    from mpc_parafoil.plots_flight import plot_drop
+    from mpc_parafoil.plots.flight import plot_drop
 
     scenario = DropScenario(
         vehicle=str(args.vehicle), target=args.target, wind_speed=args.wind_speed,

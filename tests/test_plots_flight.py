@@ -19,7 +19,7 @@ from mpc_parafoil.flight import FlightLog
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import GroundTarget, WindowTarget
 from mpc_parafoil.plots import PlotError
-from mpc_parafoil.plots_flight import DROP_FIGURE_NAMES, _Frame, plot_drop
+from mpc_parafoil.plots.flight import DROP_FIGURE_NAMES, _Frame, plot_drop
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 WINDOW = WindowTarget(centre=np.array([0.0, 0.0, 10.0]), normal_deg=180.0)
@@ -172,7 +172,7 @@ def test_plot_drop_rejects_file_as_folder(tmp_path: Path) -> None:
 def test_solver_figure_marks_failures_not_inexact_rti_steps() -> None:
     """``drop_solver``: a ``max_iter`` step is marked, a ``solved_inaccurate`` one (the rule of
     a real-time iteration) is not; the legend counts the steps per status."""
-    from mpc_parafoil.plots_flight import _drop_solver, _Scene
+    from mpc_parafoil.plots.flight import _drop_solver, _Scene
 
     log = synthetic_log(troubled=True)  # step 7 max_iter (with a fallback), 12 inaccurate
     fig = _drop_solver(_Scene({"nmpc": log}, WINDOW, PATH))
@@ -190,7 +190,7 @@ def test_solver_figure_marks_failures_not_inexact_rti_steps() -> None:
 def test_facade_view_keeps_coinciding_crossings_visible() -> None:
     """Three crossings a centimetre apart: concentric markers of decreasing size, and their
     values in one legend instead of labels printed over each other."""
-    from mpc_parafoil.plots_flight import _drop_top, _Scene
+    from mpc_parafoil.plots.flight import _drop_top, _Scene
 
     logs = {name: synthetic_log(0.01 * k, -0.01 * k, seed=k)
             for k, name in enumerate(("lmpc", "pp", "nmpc"))}

@@ -7,7 +7,7 @@
     ``summary.json``, ``report.md`` and the figures; ``--json`` prints the summary.
 ``study replay DIR --drop INDEX [--out DIR2] [--json]``
     Re-fly one drop of a study folder from its index alone and write its figures
-    (:func:`~mpc_parafoil.plots_flight.plot_drop`), checking that the metrics match
+    (:func:`~mpc_parafoil.plots.flight.plot_drop`), checking that the metrics match
     ``drops.csv``.
 
 :func:`add_parser` adds the subcommand to the program's parser; the handler is :func:`run`.
@@ -177,7 +177,7 @@ def _replay(args: argparse.Namespace, command: str) -> int:
         files += plot_trajectory(traj, out)
         keys: Sequence[str] = [k for k in row if k not in ("wall_time_s", "worker")]
     else:
-        from mpc_parafoil.plots_flight import plot_drop
+        from mpc_parafoil.plots.flight import plot_drop
 
         row, result = fly_drop(task)
         if result is not None:

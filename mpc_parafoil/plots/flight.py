@@ -33,10 +33,10 @@ from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from mpc_parafoil.flight import FlightLog
+from mpc_parafoil.flightlog import FlightLog
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import GroundTarget, WindowTarget
-from mpc_parafoil.plots import PlotError, _check_folder, _new_figure, _save_png, _style
+from mpc_parafoil.plots.common import PlotError, check_folder, new_figure, save_png, style
 
 __all__ = ["DROP_FIGURE_NAMES", "ZOOM_M", "plot_drop"]
 
@@ -206,7 +206,7 @@ def _window_patch(tg: WindowTarget, **kw: Any) -> Patch:
 
 # ---------------------------------------------------------------------------- drop_3d
 def _drop_3d(scene: _Scene) -> Figure:
-    fig = _new_figure((9.5, 6.8))
+    fig = new_figure((9.5, 6.8))
     ax = fig.add_subplot(projection="3d")
     pts = [log.x[:, :3] for log in scene.logs.values()]
     if scene.path is not None:
@@ -404,7 +404,7 @@ def _plan_zoom(ax: Axes, scene: _Scene, frame: _Frame) -> None:
     ax.set_ylim(ZOOM_M, -0.12 * ZOOM_M)  # the facade at the top, the approach flying up
     ax.set_xlabel("lateral offset (m), + right seen from outside looking in")
     ax.set_ylabel("distance in front\nof the facade (m)")
-    _style(ax)
+    style(ax)
     ax.set_title(f"last {ZOOM_M:g} m from above (window frame, scales differ)",
                  fontsize="medium")
 
@@ -432,7 +432,7 @@ def _ground_zoom(ax: Axes, scene: _Scene, target: GroundTarget) -> None:
     ax.set_ylim(-half, half)
     ax.set_aspect("equal", adjustable="box")
     ax.set(xlabel="east of the target (m)", ylabel="north of the target (m)")
-    _style(ax)
+    style(ax)
     ax.set_title("around the target (x: end of run)", fontsize="medium")
 
 
@@ -440,7 +440,7 @@ def _drop_top(scene: _Scene) -> Figure:
     handles = _handles(scene, notes=scene.target is not None, markers=True)
     front: Axes | None = None
     if scene.frame is not None:
-        fig = _new_figure((13.0, 7.8))
+        fig = new_figure((13.0, 7.8))
         axes = fig.subplot_mosaic([["map", "front"], ["map", "zoom"]],
                                   width_ratios=(1.0, 1.35), height_ratios=(1.25, 1.0))
         m, front, zoom = axes["map"], axes["front"], axes["zoom"]
@@ -458,13 +458,13 @@ def _drop_top(scene: _Scene) -> Figure:
                     Patch(fc="0.88", hatch="//", label="building")]
         what = "Drop from above, and the window crossing"
     elif isinstance(scene.target, GroundTarget):
-        fig = _new_figure((13.0, 6.6))
+        fig = new_figure((13.0, 6.6))
         m, zoom = fig.subplots(1, 2)
         _ground_zoom(zoom, scene, scene.target)
         handles.append(Line2D([], [], ls="", marker="X", color=_TARGET, ms=9, label="target"))
         what = "Drop from above, and the touchdown"
     else:
-        fig = _new_figure((8.0, 7.6))
+        fig = new_figure((8.0, 7.6))
         m = fig.subplots()
         what = "Drop from above"
     _map(m, scene)
@@ -482,7 +482,7 @@ def _drop_top(scene: _Scene) -> Figure:
 def _time_axes(fig: Figure, labels: Sequence[str]) -> list[Axes]:
     axes = list(fig.subplots(len(labels), 1, sharex=True, squeeze=False)[:, 0])
     for ax, label in zip(axes, labels, strict=True):
-        _style(ax)
+        style(ax)
         ax.set_ylabel(label)
     axes[-1].set_xlabel("time since release (s)")
     return axes
@@ -494,7 +494,7 @@ def _style_proxies(*styles: tuple[str, str]) -> list[Any]:
 
 
 def _drop_heading(scene: _Scene) -> Figure:
-    fig = _new_figure((9.0, 7.6))
+    fig = new_figure((9.0, 7.6))
     hd, ct, alt = _time_axes(fig, (r"heading $\psi$ (deg)",
                                    "cross-track error (m)\n+ right of the path",
                                    "altitude error (m)\n+ above the path"))
@@ -528,7 +528,7 @@ def _drop_heading(scene: _Scene) -> Figure:
 
 
 def _drop_controls(scene: _Scene) -> Figure:
-    fig = _new_figure((9.0, 6.4))
+    fig = new_figure((9.0, 6.4))
     axes = _time_axes(fig, (r"symmetric brake $\delta_s$",
                             r"asymmetric brake $\delta_a$ (+ turns right)"))
     any_sat = False
@@ -550,7 +550,7 @@ def _drop_controls(scene: _Scene) -> Figure:
 
 
 def _drop_wind(scene: _Scene) -> Figure:
-    fig = _new_figure((9.0, 7.6))
+    fig = new_figure((9.0, 7.6))
     axes = _time_axes(fig, [f"{name} (m/s)" for name in ("north", "east", "up",
                                                          "horizontal\nspeed")])
     estimated = False
@@ -588,7 +588,7 @@ def _status_note(statuses: Sequence[str]) -> str:
 
 
 def _drop_solver(scene: _Scene) -> Figure:
-    fig = _new_figure((9.0, 6.8))
+    fig = new_figure((9.0, 6.8))
     tax, iax = _time_axes(fig, ("wall time per\nautopilot step (ms)",
                                 "iterations\n(lateral controller)"))
     marks = {"fallback": False, "failure": False}
@@ -718,7 +718,7 @@ def plot_drop(
     """
     _check(logs, target, path, out_dir)
     try:
-        folder = _check_folder(out_dir, prefix)
+        folder = check_folder(out_dir, prefix)
     except OSError as exc:
         raise PlotError(f"out_dir: expected a folder that can be created, got {str(out_dir)!r}"
                         f" ({exc.strerror})") from exc
@@ -729,5 +729,5 @@ def plot_drop(
         "path_waypoints": len(path.waypoints) if path is not None else 0,
     }
     makers = (_drop_3d, _drop_top, _drop_heading, _drop_controls, _drop_wind, _drop_solver)
-    return [_save_png(make(scene), folder / f"{prefix}{stem}.png", meta)
+    return [save_png(make(scene), folder / f"{prefix}{stem}.png", meta)
             for make, stem in zip(makers, DROP_FIGURE_NAMES, strict=True)]

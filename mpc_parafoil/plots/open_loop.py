@@ -16,7 +16,6 @@ file carries its metadata (vehicle, formulation, step, method, swept inputs) in 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,13 +23,18 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from mpc_parafoil.errors import MpcParafoilError
 from mpc_parafoil.guidance.planner import Plan, WindowTarget
+from mpc_parafoil.plots.common import (
+    PlotError,
+    check_folder,
+    new_figure,
+    save_png,
+    style,
+)
 from mpc_parafoil.polar import GlidePolar, TurnPerformance
 from mpc_parafoil.trajectory import Trajectory
 
@@ -43,17 +47,13 @@ __all__ = [
     "plot_plan",
     "plot_polar",
     "plot_trajectory",
+    "plot_wind",
 ]
 
 Array = npt.NDArray[np.float64]
 
-DPI = 120
 _WIDE = (8.0, 6.4)
 _SHORT = (8.0, 3.6)
-
-
-class PlotError(MpcParafoilError, ValueError):
-    """A figure request is malformed (no trajectories, bad folder or file prefix)."""
 
 
 @dataclass(frozen=True)
@@ -148,57 +148,25 @@ def _check_request(
                             f"got {type(traj).__name__}")
         if len(traj) < 2:
             raise PlotError(f"trajectory {label!r}: expected at least 2 samples, got {len(traj)}")
-    return _check_folder(out_dir, prefix)
-
-
-def _check_folder(out_dir: str | Path, prefix: str) -> Path:
-    """Validate a file prefix and create the output folder."""
-    if "/" in prefix or "\\" in prefix or prefix in (".", ".."):
-        raise PlotError(f"prefix: expected a file-name fragment without path separators, "
-                        f"got {prefix!r}")
-    folder = Path(out_dir)
-    if folder.exists() and not folder.is_dir():
-        raise PlotError(f"out_dir: expected a folder, got the existing file {str(folder)!r}")
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
-
-
-def _new_figure(size: tuple[float, float]) -> Figure:
-    fig = Figure(figsize=size, dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _style(ax: Axes) -> None:
-    ax.grid(True, which="major", alpha=0.4)
-    ax.minorticks_on()
-    ax.grid(True, which="minor", alpha=0.12)
-    ax.margins(x=0.0)
+    return check_folder(out_dir, prefix)
 
 
 def _save(fig: Figure, path: Path, trajs: Mapping[str, Trajectory]) -> Path:
-    return _save_png(
+    return save_png(
         fig, path, {label: {"status": t.status, **t.meta} for label, t in trajs.items()}
     )
 
 
-def _save_png(fig: Figure, path: Path, description: dict[str, object]) -> Path:
-    """Write a figure as PNG with ``description`` as JSON in its ``Description`` field."""
-    fig.savefig(path, dpi=DPI, metadata={"Description": json.dumps(description, default=str),
-                                         "Software": "mpc_parafoil"})
-    return path
-
-
 def _time_figure(spec: _TimeFigure, trajs: Mapping[str, Trajectory], caption: str) -> Figure:
     n = len(spec.panels)
-    fig = _new_figure(_WIDE if n > 1 else _SHORT)
+    fig = new_figure(_WIDE if n > 1 else _SHORT)
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     several = len(trajs) > 1
     for ax, panel in zip(axes, spec.panels, strict=True):
         for label, traj in trajs.items():
             ax.plot(traj.t, panel.values(traj), lw=1.4, label=label)
         ax.set_ylabel(f"{panel.label} ({panel.unit})")
-        _style(ax)
+        style(ax)
     axes[-1].set_xlabel("time since release (s)")
     if several:
         fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
@@ -214,7 +182,7 @@ def _horizontal_distance(traj: Trajectory) -> Array:
 
 
 def _ground_track_figure(trajs: Mapping[str, Trajectory], caption: str) -> Figure:
-    fig = _new_figure((10.0, 4.8))
+    fig = new_figure((10.0, 4.8))
     track, profile = fig.subplots(1, 2, width_ratios=(1.0, 1.25))
     for index, (label, traj) in enumerate(trajs.items()):
         color = f"C{index % 10}"
@@ -393,7 +361,7 @@ def _draw_polar(ax: Axes, polar: GlidePolar, turns: TurnPerformance | None,
 
 def _speed_polar_figure(polar: GlidePolar, turns: TurnPerformance | None,
                         caption: str) -> Figure:
-    fig = _new_figure((10.0, 5.6))
+    fig = new_figure((10.0, 5.6))
     ax, overview = fig.subplots(1, 2, width_ratios=(2.4, 1.0))
     h = np.concatenate([polar.horizontal_speed, turns.horizontal_speed if turns else []])
     s = np.concatenate([polar.sink_rate, turns.sink_rate if turns else []])
@@ -405,7 +373,7 @@ def _speed_polar_figure(polar: GlidePolar, turns: TurnPerformance | None,
     ax.set_xlabel("horizontal speed (m/s)")
     ax.set_ylabel("sink rate (m/s, down)")
     ax.set_title("dotted: constant glide ratio (labelled)", fontsize="small", color="0.35")
-    _style(ax)
+    style(ax)
     ax.margins(0.0)
     ax.legend(loc="lower left", fontsize="small", framealpha=0.9)
     # the whole polar from the origin, where the lines of constant glide ratio start
@@ -425,7 +393,7 @@ def _panel_grid(
     panels: Sequence[tuple[str, Sequence[tuple[str, Array]]]],
     title: str, log_panels: Sequence[int] = (),
 ) -> Figure:
-    fig = _new_figure((9.0, 6.4))
+    fig = new_figure((9.0, 6.4))
     axes = fig.subplots(2, 2, sharex=True).ravel()
     for k, (ax, (ylabel, curves)) in enumerate(zip(axes, panels, strict=True)):
         for label, y in curves:
@@ -433,7 +401,7 @@ def _panel_grid(
         if len(curves) > 1:
             ax.legend(fontsize="small")
         ax.set_ylabel(ylabel)
-        _style(ax)
+        style(ax)
         if k in log_panels:  # plain numbers at 1, 2, 5 times powers of ten
             ax.set_yscale("log")
             ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
@@ -493,7 +461,7 @@ def plot_polar(
         if (turns.vehicle, turns.formulation) != (polar.vehicle, polar.formulation):
             raise PlotError(f"turns: expected turns of {polar.vehicle} ({polar.formulation}) "
                             f"as the polar, got {turns.vehicle} ({turns.formulation})")
-    folder = _check_folder(out_dir, prefix)
+    folder = check_folder(out_dir, prefix)
     caption = f"{polar.vehicle}, {polar.formulation}"
     meta: dict[str, object] = {"vehicle": polar.vehicle, "formulation": polar.formulation,
                                "delta_s": polar.delta_s.tolist()}
@@ -518,7 +486,7 @@ def plot_polar(
         ), f"Steady turns at $\\delta_s$ = {turns.delta_s:g}\n{caption}", log_panels=(2,)))
         meta["turn_delta_s"] = turns.delta_s
         meta["delta_a"] = turns.delta_a.tolist()
-    return [_save_png(fig, folder / f"{prefix}{stem}.png", meta)
+    return [save_png(fig, folder / f"{prefix}{stem}.png", meta)
             for fig, stem in zip(figures, POLAR_FIGURE_NAMES, strict=False)]
 
 
@@ -541,17 +509,17 @@ def plot_wind(traj: Trajectory, out_dir: str | Path, *, prefix: str = "") -> Pat
     """
     trajs = {_label(traj): traj}
     folder = _check_request(trajs, out_dir, prefix)
-    fig = _new_figure(_WIDE)
+    fig = new_figure(_WIDE)
     axes = fig.subplots(4, 1, sharex=True)
     names = ("north", "east", "up")
     for i, ax in enumerate(axes[:3]):
         ax.plot(traj.t, traj.wind[:, i], lw=1.2)
         ax.set_ylabel(f"{names[i]} (m/s)")
-        _style(ax)
+        style(ax)
     speed = np.hypot(traj.wind[:, 0], traj.wind[:, 1])
     axes[3].plot(traj.t, speed, lw=1.2, color="k")
     axes[3].set_ylabel("horizontal\nspeed (m/s)")
-    _style(axes[3])
+    style(axes[3])
     axes[3].set_xlabel("time since release (s)")
     fig.suptitle(f"Wind at the vehicle (velocity of the air, north-east-up)\n{_caption(traj)}",
                  fontsize="medium")
@@ -566,7 +534,7 @@ _LEG_COLOURS = {"approach": "C0", "energy": "C1", "final": "C2"}
 
 
 def _plan_top(plan: Plan, caption: str) -> Figure:
-    fig = _new_figure((8.0, 7.6))
+    fig = new_figure((8.0, 7.6))
     ax = fig.subplots()
     wp, target = plan.path.waypoints, plan.target
     for leg in plan.legs:  # east horizontal, north up: a map
@@ -632,7 +600,7 @@ def _plan_top(plan: Plan, caption: str) -> Figure:
 
 
 def _plan_side(plan: Plan, caption: str) -> Figure:
-    fig = _new_figure((9.0, 4.8))
+    fig = new_figure((9.0, 4.8))
     ax = fig.subplots()
     wp = plan.path.waypoints
     lengths = plan.path.segment_lengths()
@@ -666,7 +634,7 @@ def _plan_side(plan: Plan, caption: str) -> Figure:
         ax.plot(s[-1], wp[-1, 2], "X", color="C3", ms=11, label="target")
     ax.set_xlabel("horizontal distance along the path (m)")
     ax.set_ylabel("altitude $p_U$ (m)")
-    _style(ax)
+    style(ax)
     ax.set_xlim(-0.02 * s[-1], 1.03 * s[-1])  # room for the markers at both ends
     ax.legend(loc="upper right", fontsize="small", framealpha=0.9)
     loops = f"{plan.loops} loiter loop{'' if plan.loops == 1 else 's'}"
@@ -708,7 +676,7 @@ def plot_plan(plan: Plan, out_dir: str | Path, *, prefix: str = "",
     """
     if not isinstance(plan, Plan):
         raise PlotError(f"plan: expected a Plan, got {type(plan).__name__}")
-    folder = _check_folder(out_dir, prefix)
+    folder = check_folder(out_dir, prefix)
     caption = title if title is not None else (
         f"{plan.pattern}; wind {np.round(plan.wind, 2).tolist()} m/s; final "
         f"{np.degrees(plan.final_track) % 360:.0f} deg at glide ratio "
@@ -718,5 +686,5 @@ def plot_plan(plan: Plan, out_dir: str | Path, *, prefix: str = "",
                                **{k: totals[k] for k in ("length_m", "drop_m", "loops",
                                                          "pattern", "turn_radius_m")}}
     figures = (_plan_top(plan, caption), _plan_side(plan, caption))
-    return [_save_png(fig, folder / f"{prefix}{stem}.png", meta)
+    return [save_png(fig, folder / f"{prefix}{stem}.png", meta)
             for fig, stem in zip(figures, PLAN_FIGURE_NAMES, strict=True)]
