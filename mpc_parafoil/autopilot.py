@@ -20,7 +20,14 @@ from typing import Any, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.control.base import Fallback, SolveStatus, StepResult
+from mpc_parafoil.control.base import (
+    AttitudeReference,
+    Fallback,
+    LateralReference,
+    PathReference,
+    SolveStatus,
+    StepResult,
+)
 from mpc_parafoil.control.glide import GlideSlopeHold, GlideSlopeSettings
 from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
@@ -37,21 +44,21 @@ from mpc_parafoil.guidance.reference import (
     position_reference,
 )
 from mpc_parafoil.linearize import wind_axes_state
-from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model import STATE_NAMES, ParafoilModel
 from mpc_parafoil.navigation import Estimate
-from mpc_parafoil.polar import glide_polar
-from mpc_parafoil.trim import trim
+from mpc_parafoil.performance import performance
 
 __all__ = ["MPCAutopilot", "NMPCAutopilot", "PolePlacementAutopilot", "ReplanningAutopilot"]
 
 Array = npt.NDArray[np.float64]
 T = TypeVar("T")
+PSI = STATE_NAMES.index("psi")  # the heading's place in the model state
 
 
 def _references(heading_ref: float, estimate: Estimate, cmd: LookaheadCommand,
                 **extra: float) -> dict[str, float]:
     """What every autopilot logs: heading and its reference, and the path errors."""
-    return {"heading_ref": heading_ref, "heading": float(estimate.x[5]),
+    return {"heading_ref": heading_ref, "heading": float(estimate.x[PSI]),
             "cross_track": cmd.cross_track, "altitude_error": cmd.altitude_error,
             "along": cmd.along, **extra}
 
@@ -69,7 +76,7 @@ class _SpeedTable:
     the wind triangle needs the speed the vehicle flies now, not the design point's."""
 
     def __init__(self, model: ParafoilModel) -> None:
-        polar = glide_polar(model, np.linspace(0.0, 1.0, 21))
+        polar = performance(model).speed_polar
         self.brakes = np.asarray(polar.delta_s)
         self.speeds = np.asarray(polar.horizontal_speed)
         self.sinks = np.asarray(polar.sink_rate)
@@ -170,7 +177,7 @@ class MPCAutopilot:
         self.glide = GlideSlopeHold(glide)
         self.lookahead = lookahead or LookaheadSettings()
         self.reference_method = reference_method
-        turns = abs(trim(model, s.design_brake, 1.0).turn_rate)
+        turns = abs(performance(model).trim(s.design_brake, 1.0).turn_rate)
         self.max_turn_rate = 0.8 * turns
         self._u_prev = np.array([s.design_brake, 0.0])
 
@@ -215,7 +222,7 @@ class MPCAutopilot:
                                         self.horizontal_airspeed)
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
-        lat = self.mpc.solve(estimate.x[[3, 5, 9, 11]], ref.heading, float(self._u_prev[1]))
+        lat = self.mpc.step(t, estimate, LateralReference(ref.heading, float(self._u_prev[1])))
         if self.glide_mode == "energy":
             lon = self._energy_brake(cmd, estimate)
         else:
@@ -260,7 +267,7 @@ class PolePlacementAutopilot:
         self.horizontal_airspeed = self.speed(self.pp.settings.design_brake)
         self._last_brake = self.pp.settings.design_brake
         # glide ratio -> wind-axes alpha, on the branch from best glide to full brake
-        polar = glide_polar(model, np.linspace(0.0, 1.0, 21))
+        polar = performance(model).speed_polar
         g = np.asarray(polar.glide_ratio)
         best = int(np.argmax(g))
         alphas = np.array([wind_axes_state(tr.x)[2] for tr in polar.trims])
@@ -309,7 +316,7 @@ class PolePlacementAutopilot:
                                 f"{cmd.ground_speed}")
         g_air = cmd.glide_ratio * self.horizontal_airspeed / cmd.ground_speed
         alpha_ref = self.alpha_reference(g_air)
-        res: StepResult = self.pp.step(estimate.x, alpha_ref, cmd.heading, wind=estimate.wind)
+        res = self.pp.step(t, estimate, AttitudeReference(alpha_ref, cmd.heading))
         self._last_brake = float(res.u[0])
         return AutopilotOutput(
             command=np.asarray(res.u, float), lateral=res, longitudinal=res,
@@ -352,7 +359,7 @@ class NMPCAutopilot:
         self.lookahead = lookahead or LookaheadSettings()
         self.speed = _SpeedTable(model)
         self.horizontal_airspeed = self.speed(0.5)
-        self.max_turn_rate = 0.8 * abs(trim(model, 0.5, 1.0).turn_rate)
+        self.max_turn_rate = 0.8 * abs(performance(model).trim(0.5, 1.0).turn_rate)
         self._u_prev = np.array([0.5, 0.0])
 
     def reset(self) -> None:
@@ -398,8 +405,8 @@ class NMPCAutopilot:
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
         angles = head.track if s.heading_error == "course" else head.heading
-        res = self.nmpc.solve(estimate.x, pos.positions, angles, estimate.wind,
-                              self._u_prev, ref_tracks=pos.track, ds_ref=ds_ref)
+        res = self.nmpc.step(t, estimate, PathReference(pos.positions, angles, pos.track,
+                                                        self._u_prev, ds_ref))
         res.info["feedforward_brake"] = ds_ref
         u = np.asarray(res.u, dtype=float).ravel()
         self._u_prev = u
@@ -455,7 +462,7 @@ class ReplanningAutopilot:
         """
         if t >= self._next - 1e-9:
             self._next = t + self.every
-            new = self.replanner.update(t, estimate.x[:3], float(estimate.x[5]),
+            new = self.replanner.update(t, estimate.x[:3], float(estimate.x[PSI]),
                                         estimate.wind, self.plan)
             if new is not self.plan:
                 self.plan = new

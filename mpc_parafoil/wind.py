@@ -23,9 +23,10 @@ combines both. See ``docs/wind.md``.
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
+from abc import abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -40,122 +41,30 @@ from mpc_parafoil._wind_common import (
     _time,
     _validate,
 )
-from mpc_parafoil.errors import WindError
-
-if TYPE_CHECKING:
-    from mpc_parafoil.turbulence import LEVELS, DrydenTurbulence, dryden_parameters
+from mpc_parafoil.errors import SimulationError, WindError
+from mpc_parafoil.turbulence import LEVELS, DrydenTurbulence, dryden_parameters
+from mpc_parafoil.wind_base import FT, KNOT, CompositeWind, WindField
 
 __all__ = [
-    "FT", "KNOT", "LEVELS", "CompositeWind", "ConstantWind", "DrydenTurbulence", "LogShear",
-    "OneMinusCosineGust", "PowerLawShear", "WindField", "dryden_parameters", "gusts",
+    "FT",
+    "KNOT",
+    "LEVELS",
+    "CompositeWind",
+    "ConstantWind",
+    "DrydenTurbulence",
+    "LogShear",
+    "OneMinusCosineGust",
+    "PowerLawShear",
+    "WindField",
+    "WindSource",
+    "dryden_parameters",
+    "gusts",
     "wind_from_spec",
+    "wind_source",
 ]
 
 Array = npt.NDArray[np.float64]
 
-FT = 0.3048
-"""One foot, m."""
-KNOT = 1852.0 / 3600.0
-"""One knot, m/s."""
-
-
-# --------------------------------------------------------------------------- re-exports
-_FROM_TURBULENCE = frozenset({"LEVELS", "DrydenTurbulence", "dryden_parameters"})
-
-
-def __getattr__(name: str) -> Any:
-    """The names re-exported from :mod:`mpc_parafoil.turbulence`, imported on first use.
-
-    A top-level import would be circular: ``turbulence`` subclasses :class:`WindField`.
-    """
-    if name in _FROM_TURBULENCE:
-        from mpc_parafoil import turbulence
-
-        value = getattr(turbulence, name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | _FROM_TURBULENCE)
-
-
-# ------------------------------------------------------------------------------------- base
-class WindField(ABC):
-    """A wind field: ``at(t, position)`` is the air velocity, north-east-up, m/s.
-
-    Subclasses are frozen dataclasses. ``a + b`` of two fields (or of a field and any object
-    with an ``at`` method) is a :class:`CompositeWind`; ``sum(fields)`` works too.
-    """
-
-    @abstractmethod
-    def at(self, t: float, position: npt.ArrayLike) -> Array:
-        """Air velocity at time ``t`` (s) and position ``(pN, pE, pU)`` (m).
-
-        Parameters
-        ----------
-        t : float
-            Time since release, s.
-        position : (3,) array
-            North, east, up position, m (up = altitude above the ground).
-
-        Returns
-        -------
-        (3,) array
-            North, east, up velocity of the air, m/s.
-        """
-
-    def __add__(self, other: object) -> CompositeWind:
-        if not callable(getattr(other, "at", None)):
-            return NotImplemented
-        return CompositeWind((self, other))  # type: ignore[arg-type]
-
-    def __radd__(self, other: object) -> WindField:
-        if isinstance(other, int) and not isinstance(other, bool) and other == 0:
-            return self  # sum(fields) starts from 0
-        if not callable(getattr(other, "at", None)):
-            return NotImplemented
-        return CompositeWind((other, self))  # type: ignore[arg-type]
-
-
-@dataclass(frozen=True)
-class CompositeWind(WindField):
-    """The sum of several wind fields.
-
-    Attributes
-    ----------
-    parts : tuple of WindField
-        The summed fields (any objects with ``at(t, position)``); nested composites are
-        flattened.
-    """
-
-    parts: tuple[WindField, ...]
-
-    def __post_init__(self) -> None:
-        parts = tuple(self.parts) if isinstance(self.parts, list | tuple) else None
-        if not parts:
-            raise WindError(f"CompositeWind.parts: expected a non-empty tuple of wind fields, "
-                            f"got {self.parts!r}")
-        flat: list[WindField] = []
-        for i, part in enumerate(parts):
-            if isinstance(part, CompositeWind):
-                flat.extend(part.parts)
-            elif callable(getattr(part, "at", None)):
-                flat.append(part)
-            else:
-                raise WindError(f"CompositeWind.parts[{i}]: expected a wind field with "
-                                f"at(t, position), got {type(part).__name__}")
-        _set(self, "parts", tuple(flat))
-
-    def at(self, t: float, position: npt.ArrayLike) -> Array:
-        total = np.zeros(3)
-        for part in self.parts:
-            total += np.asarray(part.at(t, position), dtype=float)
-        return total
-
-
-# ------------------------------------------------------------------------- mean wind, shear
 @dataclass(frozen=True)
 class ConstantWind(WindField):
     """Uniform, steady wind.
@@ -463,3 +372,48 @@ def wind_from_spec(
             from_deg=from_deg, level=turbulence,
         ))
     return CompositeWind(tuple(parts))
+
+
+@dataclass(frozen=True)
+class WindSource:
+    """Any accepted wind form, normalised: ``at(t, position) -> (3,)`` NEU m/s, and the vector
+    when the wind is constant (the simulator's fast path).
+
+    Attributes
+    ----------
+    at : callable
+        ``at(t, position) -> (3,) array``: the wind at time ``t`` (s) and NEU position (m).
+    constant : (3,) array or None
+        The wind when it is one constant vector, else ``None``.
+    """
+
+    at: Callable[[float, npt.NDArray[np.float64]], npt.NDArray[np.float64]]
+    constant: npt.NDArray[np.float64] | None = None
+
+
+def wind_source(wind: Any) -> WindSource:
+    """Normalise a wind given as ``None`` (still air), a (3,) vector, a callable
+    ``w(t, position)`` or a :class:`WindField` (any object with ``at(t, position)``).
+
+    Parameters
+    ----------
+    wind : None, (3,) array, callable or object with ``at(t, position)``
+        North-east-up wind, m/s.
+
+    Raises
+    ------
+    SimulationError
+        If a vector is not 3 finite components.
+    """
+    if wind is None:
+        const = np.zeros(3)
+        return WindSource(lambda t, pos: const, const)
+    if hasattr(wind, "at"):
+        return WindSource(lambda t, pos: np.asarray(wind.at(t, pos), dtype=float))
+    if callable(wind):
+        return WindSource(lambda t, pos: np.asarray(wind(t, pos), dtype=float))
+    const = np.asarray(wind, dtype=float).ravel()
+    if const.size != 3 or not np.all(np.isfinite(const)):
+        raise SimulationError(f"wind: expected 3 finite north-east-up components in m/s, "
+                              f"got {np.asarray(wind).tolist()}")
+    return WindSource(lambda t, pos: const, const)

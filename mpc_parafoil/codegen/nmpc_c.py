@@ -183,7 +183,7 @@ def header(mpc: NonlinearMPC, vehicle: str, layout: dict[str, tuple[int, int]]) 
     N = s.horizon
     defines: dict[str, Any] = {
         "NX": NX, "NREF": mpc.np_ - NX, "NU": NU, "N": N, "NZ": mpc.nw, "NW": mpc.nw,
-        "NC": mpc._A_sp.shape[0],
+        "NC": mpc.problem.jacobian_sparsity.shape[0],
         **{f"REF_{k.upper()}": v[0] for k, v in layout.items()},
         "Z_X": 0, "Z_U": NX * (N + 1), "Z_S": NX * (N + 1) + NU * N, "SUBSTEPS": mpc.substeps,
     }
@@ -365,7 +365,9 @@ ${support}int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmp
             case OSQP_MAX_ITER_REACHED: status = PF_NMPC_STATUS_MAX_ITER; break;
             case OSQP_TIME_LIMIT_REACHED: status = PF_NMPC_STATUS_TIME_LIMIT; break;
             case OSQP_PRIMAL_INFEASIBLE:
-            case OSQP_DUAL_INFEASIBLE: status = PF_NMPC_STATUS_INFEASIBLE; break;
+            case OSQP_PRIMAL_INFEASIBLE_INACCURATE:
+            case OSQP_DUAL_INFEASIBLE:
+            case OSQP_DUAL_INFEASIBLE_INACCURATE: status = PF_NMPC_STATUS_INFEASIBLE; break;
             default: status = PF_NMPC_STATUS_FAILED; break;
             }
             fallback(u, info, status);
