@@ -352,6 +352,9 @@ def build_parser() -> argparse.ArgumentParser:
                      default=120.0, metavar="M",
                      help="horizontal distance of the release from the window, m (default 120)")
     drp.add_argument("--json", action="store_true", help="print one JSON object")
+    drp.add_argument("--plan-only", action="store_true",
+                     help="plan the scenario and print the plan (waypoints, legs, brake "
+                          "authority, turn radii) without flying it")
     drp.add_argument("--out", type=Path, default=Path("results/drop"), metavar="DIR",
                      help="output folder (default results/drop)")
     drp.set_defaults(handler=commands.cmd_drop)

@@ -394,6 +394,20 @@ _DROP_KEYS = ("controller", "miss_distance_m", "window_lateral_error_m",
               "max_solve_time_ms", "saturation_fraction", "fallback_count")
 
 
+def _drop_plan_only(args: argparse.Namespace, scenario: Any) -> int:
+    from mpc_parafoil.drop import plan_drop
+
+    planned, _, _ = plan_drop(scenario, _model(args.vehicle, "rigid6", False))
+    if args.json:
+        _print_json(planned.to_dict())
+        return EXIT_OK
+    t = planned.to_dict()["totals"]
+    print(f"plan: {t['pattern']}; brake {t['brake']:.2f}, authority {t['authority']:.2f}"
+          f"{' (last resort)' if t['last_resort'] else ''}; turn radius in the air "
+          f"{t['turn_radius_m']:.1f} m; {t['length_m']:.1f} m of path, {t['segments']} segments")
+    return EXIT_OK
+
+
 def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from mpc_parafoil.drop import DropScenario, run_drop
     from mpc_parafoil.plots_flight import plot_drop
@@ -404,6 +418,8 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
         seed=args.seed, dispersion=args.dispersion, release_height=args.release_height,
         release_distance=args.release_distance,
     )
+    if args.plan_only:
+        return _drop_plan_only(args, scenario)
     controllers = cast(tuple[Literal["lmpc", "pp", "nmpc"], ...],
                        {"both": ("lmpc", "pp"), "all": ("lmpc", "pp", "nmpc")}.get(
                            args.controller, (args.controller,)))

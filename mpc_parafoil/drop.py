@@ -35,6 +35,7 @@ from mpc_parafoil.guidance.planner import (
     Plan,
     PlannerSettings,
     Replanner,
+    TurnBudget,
     WindowTarget,
     plan,
 )
@@ -47,7 +48,7 @@ from mpc_parafoil.trim import trim
 from mpc_parafoil.vehicle import DEFAULT_VEHICLE, load_vehicle
 from mpc_parafoil.wind import wind_from_spec
 
-__all__ = ["CONTROLLERS", "DropResult", "DropScenario", "run_drop"]
+__all__ = ["CONTROLLERS", "DropResult", "DropScenario", "plan_drop", "run_drop"]
 
 Array = npt.NDArray[np.float64]
 Controller = Literal["lmpc", "pp", "nmpc"]
@@ -124,7 +125,7 @@ class DropScenario:
                                                   r_rate=0.05))
     pole_placement: PolePlacementSettings = field(default_factory=PolePlacementSettings)
     nmpc: NMPCSettings = field(default_factory=NMPCSettings)
-    planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(turn_safety=1.2))
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
     replan: bool = True
 
     def __post_init__(self) -> None:
@@ -236,6 +237,49 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
     s = scenario
     model = model or build_model(load_vehicle(s.vehicle), "rigid6")
     envelope = envelope or GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
+    planned, p0, heading = plan_drop(s, model, envelope)
+    target, tp = planned.target, trim(model, s.lmpc.design_brake)
+    mean_wind = planned.wind
+    wind = wind_from_spec(speed=s.wind_speed, from_deg=s.wind_from, turbulence=s.turbulence,
+                          seed=s.seed, dt=0.01, airspeed=tp.airspeed,
+                          duration=400.0, release_altitude=min(p0[2], 304.8),
+                          sink_rate=tp.sink_rate) if s.turbulence != "none" else mean_wind
+    x0 = release_state(altitude=p0[2], heading_deg=math.degrees(heading), wind=wind)
+    x0[0], x0[1] = p0[0], p0[1]
+    if controller == "lmpc":
+        autopilot: Any = MPCAutopilot(model, planned.path, s.lmpc)
+    elif controller == "nmpc":
+        autopilot = NMPCAutopilot(model, planned.path, s.nmpc)
+    else:
+        autopilot = PolePlacementAutopilot(model, planned.path, s.pole_placement)
+    replanner = Replanner(s.planner, envelope, target, planned.budget) if s.replan else None
+    if replanner is not None:
+        autopilot = ReplanningAutopilot(autopilot, planned, replanner)
+    if s.sensors == "perfect":
+        nav: Any = PerfectNavigation()
+        suite = None
+    else:
+        nav = ExtendedKalmanFilter(model, x0, NavConfig(dt=0.05), wind0=(0.0, 0.0))
+        suite = SensorSuite.default(seed=s.seed)
+    truth = plant if plant is not None else model
+    log = fly(model, autopilot, truth.from_rigid6(x0), wind=wind, navigation=nav, sensors=suite,
+              target=target if s.target == "window" else None, nav_dt=0.05, t_max=400.0,
+              plant=plant, faults=with_seed(faults, s.seed))
+    log.meta.update({"seed": s.seed, "controller": controller})
+    metrics = flight_metrics(log, target)
+    metrics["replan_count"] = replanner.count if replanner is not None else 0
+    return DropResult(scenario=s, controller=controller, plan=planned, log=log,
+                      metrics=metrics, target=target)
+
+
+def plan_drop(scenario: DropScenario, model: ParafoilModel | None = None,
+              envelope: GlideEnvelope | None = None) -> tuple[Plan, Array, float]:
+    """Plan a scenario's drop without flying it: the plan, the release position ``[N, E, U]``
+    (m) and the release heading (rad). The turn-rate budget is
+    :meth:`~mpc_parafoil.guidance.turn_budget.TurnBudget.from_model` of the model."""
+    s = scenario
+    model = model or build_model(load_vehicle(s.vehicle), "rigid6")
+    envelope = envelope or GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
     target = _target(s)
     rng = np.random.default_rng(s.seed)
     chi = s.approach_track
@@ -254,34 +298,6 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
         heading = math.radians(s.release_heading_deg)
     if s.dispersion > 0:
         heading += math.radians(rng.normal(0.0, s.dispersion / 5.0))
-    planned = plan(p0, heading, target, envelope, mean_wind, s.planner)
-    wind = wind_from_spec(speed=s.wind_speed, from_deg=s.wind_from, turbulence=s.turbulence,
-                          seed=s.seed, dt=0.01, airspeed=tp.airspeed,
-                          duration=400.0, release_altitude=min(p0[2], 304.8),
-                          sink_rate=tp.sink_rate) if s.turbulence != "none" else mean_wind
-    x0 = release_state(altitude=p0[2], heading_deg=math.degrees(heading), wind=wind)
-    x0[0], x0[1] = p0[0], p0[1]
-    if controller == "lmpc":
-        autopilot: Any = MPCAutopilot(model, planned.path, s.lmpc)
-    elif controller == "nmpc":
-        autopilot = NMPCAutopilot(model, planned.path, s.nmpc)
-    else:
-        autopilot = PolePlacementAutopilot(model, planned.path, s.pole_placement)
-    replanner = Replanner(s.planner, envelope, target) if s.replan else None
-    if replanner is not None:
-        autopilot = ReplanningAutopilot(autopilot, planned, replanner)
-    if s.sensors == "perfect":
-        nav: Any = PerfectNavigation()
-        suite = None
-    else:
-        nav = ExtendedKalmanFilter(model, x0, NavConfig(dt=0.05), wind0=(0.0, 0.0))
-        suite = SensorSuite.default(seed=s.seed)
-    truth = plant if plant is not None else model
-    log = fly(model, autopilot, truth.from_rigid6(x0), wind=wind, navigation=nav, sensors=suite,
-              target=target if s.target == "window" else None, nav_dt=0.05, t_max=400.0,
-              plant=plant, faults=with_seed(faults, s.seed))
-    log.meta.update({"seed": s.seed, "controller": controller})
-    metrics = flight_metrics(log, target)
-    metrics["replan_count"] = replanner.count if replanner is not None else 0
-    return DropResult(scenario=s, controller=controller, plan=planned, log=log,
-                      metrics=metrics, target=target)
+    budget = TurnBudget.from_model(model, control_brake=s.lmpc.design_brake)
+    planned = plan(p0, heading, target, envelope, mean_wind, s.planner, budget=budget)
+    return planned, p0, float(heading)

@@ -1,7 +1,7 @@
 """Re-planning in flight: when the vehicle or the wind has left the plan, plan again.
 
 :class:`Replanner` checks the estimate against the plan being flown and calls
-:func:`~mpc_parafoil.guidance.planner.plan` (rate-limited); each attempt is a
+:func:`~mpc_parafoil.guidance.planning.plan` (rate-limited); each attempt is a
 :class:`ReplanEvent`. Positions are ``[N, E, U]`` in m, angles rad clockwise from north, winds
 north-east-up in m/s.
 """
@@ -17,7 +17,10 @@ import numpy.typing as npt
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import _vec3
 from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
-from mpc_parafoil.guidance.planner import Plan, PlannerSettings, plan
+from mpc_parafoil.guidance.plan import Plan
+from mpc_parafoil.guidance.planner_settings import PlannerSettings
+from mpc_parafoil.guidance.planning import plan
+from mpc_parafoil.guidance.turn_budget import TurnBudget
 from mpc_parafoil.guidance.targets import Target
 
 __all__ = ["ReplanEvent", "Replanner"]
@@ -34,7 +37,7 @@ class ReplanEvent:
     reason : str
         What triggered it.
     success : bool
-        False when :func:`~mpc_parafoil.guidance.planner.plan` raised (the message is kept and
+        False when :func:`~mpc_parafoil.guidance.planning.plan` raised (the message is kept and
         the old plan flown on).
     message : str
         The planner's error, or ``""``.
@@ -64,14 +67,17 @@ class Replanner:
         The vehicle's limits.
     target : GroundTarget or WindowTarget
         The target of every plan.
+    budget : TurnBudget, optional
+        Turn-rate budget of the new plans (default: the current plan's).
     """
 
-    def __init__(self, settings: PlannerSettings, envelope: GlideEnvelope, target: Target
-                 ) -> None:
+    def __init__(self, settings: PlannerSettings, envelope: GlideEnvelope, target: Target,
+                 budget: TurnBudget | None = None) -> None:
         if not isinstance(settings, PlannerSettings):
             raise GuidanceError(f"settings: expected PlannerSettings, "
                                 f"got {type(settings).__name__}")
         self.settings, self.envelope, self.target = settings, envelope, target
+        self.budget = budget
         self.events: list[ReplanEvent] = []
         self._last_attempt = -math.inf
 
@@ -149,7 +155,8 @@ class Replanner:
             return current_plan
         self._last_attempt = float(t)
         try:
-            new = plan(p, heading, self.target, self.envelope, wind, s, time=t)
+            new = plan(p, heading, self.target, self.envelope, wind, s, time=t,
+                       budget=self.budget or current_plan.budget)
         except GuidanceError as exc:
             self.events.append(ReplanEvent(float(t), why, False, str(exc)))
             return current_plan

@@ -1,0 +1,286 @@
+"""Paths planned in the frame moving with the air, with a free length, and their ground tracks.
+
+At a constant brake the vehicle flies at a constant horizontal airspeed ``V`` and sink ``s``, so
+in the frame moving with a constant wind ``w`` its path is a plane curve flown at constant speed
+and its turns at a constant rate ``omega`` are circles of radius ``R = V / omega``. A path that
+leaves the release at ``t = 0`` and reaches the final entry ``FE`` (ground) at ``t = T`` must end
+at ``FE - w T`` in the air frame and be ``V T`` long, where ``T = D / s`` is fixed by the altitude
+``D`` to lose before ``FE``. The ground track is ``p(t) = a(t) + w t`` (trochoids in the turns).
+
+The *families* below give paths with one continuous length parameter ``v`` between the start
+pose (after the release run) and the end pose, each for every Dubins word:
+
+* ``run``: the release run ``v`` longer, then the word;
+* ``final``: the word to ``v`` before the final entry on the final's centreline, then straight
+  along it (downwind - base - final with a free downwind leg when the release is near the target,
+  a trombone otherwise);
+* ``radius``: the word with both turns of radius ``R + v``;
+* ``away``: a partial orbit away from the start (right or left, ``v`` m of arc, up to one
+  full orbit), then the word;
+* ``weave``: S-turns of variable count and amplitude: the longest straight of the shortest path
+  flown as ``n`` cycles of arcs ``theta, -2 theta, theta`` of radius ``R + v`` (the amplitude
+  grows as ``v`` falls);
+* ``S``: an S-turn: the shortest path to a via point ``v`` to one side of the middle of the
+  longest straight of the shortest path, crossed parallel to it, then the shortest path on;
+
+and ``k`` full orbits (``2 pi R`` each, a drifting loop over the ground) at the first or the last
+turn. :func:`free_length_paths` solves ``length(v) + 2 pi R k = V T`` for ``v`` by sampling and
+bisection and returns every solution.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from mpc_parafoil.guidance._common import TWO_PI, Array, _n, _t
+from mpc_parafoil.guidance.dubins import CSC, WORDS, Prim, dubins, prim_length, sample_prim, shortest
+
+__all__ = ["AirPath", "AirProblem", "free_length_paths", "ground_samples"]
+
+_SAMPLES = 24  # values of the free parameter per family before bisection
+_BISECTIONS = 30
+_TOL = 1e-3  # m, largest length error accepted
+
+
+@dataclass(frozen=True)
+class AirProblem:
+    """One air-frame planning problem (positions ``[N, E]`` in m, headings rad).
+
+    Attributes
+    ----------
+    start, psi0 : (2,) array, float
+        Release point and heading.
+    run : float
+        Release run, m.
+    end, psi_f : (2,) array, float
+        Final entry in the air frame and the heading that flies the final track.
+    radius : float
+        Air radius of the planned turns, m.
+    length : float
+        Required air-path length ``V T``, m.
+    """
+
+    start: Array
+    psi0: float
+    run: float
+    end: Array
+    psi_f: float
+    radius: float
+    length: float
+
+    @property
+    def run_end(self) -> Array:
+        return self.start + self.run * _t(self.psi0)
+
+    def shortest_length(self) -> float:
+        """Length of the shortest path (release run included), m."""
+        prims = shortest(self.run_end, self.psi0, self.end, self.psi_f, self.radius)
+        return self.run + (math.inf if prims is None else sum(map(prim_length, prims)))
+
+
+@dataclass(frozen=True)
+class AirPath:
+    """A solution: labelled primitives in flight order.
+
+    Attributes
+    ----------
+    prims : tuple
+        ``(label, primitive)`` pairs; labels are ``(kind, name)``.
+    family : str
+        Which family, word and parameter.
+    loops : int
+        Full orbits.
+    extension : float
+        Free parameter ``v``, m.
+    """
+
+    prims: tuple[tuple[tuple[str, str], Prim], ...]
+    family: str
+    loops: int
+    extension: float
+
+    @property
+    def length(self) -> float:
+        return float(sum(prim_length(p) for _, p in self.prims))
+
+
+def _family_prims(pb: AirProblem, fam: str, word: str, v: float, side: float = 1.0
+                  ) -> list[tuple[tuple[str, str], Prim]] | None:
+    r, p1 = pb.radius, pb.run_end
+    head = [(("approach", "release run"), ("line", pb.start, p1))] if pb.run > 0 else []
+    if fam == "run":
+        p2 = p1 + v * _t(pb.psi0)
+        body = dubins(word, p2, pb.psi0, pb.end, pb.psi_f, r, r)
+        if body is None:
+            return None
+        out = [*head, (("energy", "longer release run"), ("line", p1, p2))] if v > 0 else head
+        return [*out, *((("approach", "approach"), p) for p in body)]
+    if fam == "final":
+        h = pb.end - v * _t(pb.psi_f)
+        body = dubins(word, p1, pb.psi0, h, pb.psi_f, r, r)
+        if body is None:
+            return None
+        tail = [(("energy", "downwind and base"), ("line", h, pb.end))] if v > 0 else []
+        return [*head, *((("approach", "approach"), p) for p in body), *tail]
+    if fam == "away":  # a partial orbit away (side -1: left), then the word
+        sigma = int(side)
+        c = p1 + sigma * r * _n(pb.psi0)
+        arc = ("arc", c, sigma, r, pb.psi0, v / r)
+        xy, chi = sample_prim(arc, np.array([v]))
+        body = dubins(word, xy[0], float(chi[0]), pb.end, pb.psi_f, r, r)
+        if body is None:
+            return None
+        first = [(("energy", "turn away"), arc)] if v > 0 else []
+        return [*head, *first, *((("approach", "approach"), p) for p in body)]
+    if fam == "weave":
+        return _weave(pb, int(word), side, v, head)
+    if fam == "radius":
+        body = dubins(word, p1, pb.psi0, pb.end, pb.psi_f, r + v, r + v)
+        if body is None:
+            return None
+        return [*head, *((("energy", "wide turns"), p) for p in body)]
+    # S-turn through a via point beside the longest straight of the shortest path
+    base = shortest(p1, pb.psi0, pb.end, pb.psi_f, r) or []
+    lines = [p for p in base if p[0] == "line" and prim_length(p) > 1.0]
+    if lines:
+        a, b = max(((p[1], p[2]) for p in lines), key=lambda ab: float(np.hypot(*(ab[1] - ab[0]))))
+    else:
+        a, b = p1, pb.end
+    phi = math.atan2(b[1] - a[1], b[0] - a[0])
+    q = 0.5 * (a + b) + side * v * _n(phi)
+    out_leg, back = shortest(p1, pb.psi0, q, phi, r), shortest(q, phi, pb.end, pb.psi_f, r)
+    if out_leg is None or back is None:
+        return None
+    return [*head, *((("energy", "S-turn out"), p) for p in out_leg),
+            *((("energy", "S-turn back"), p) for p in back)]
+
+
+def _chain(p: Array, h: float, arcs: list[tuple[int, float]], r: float) -> list[Prim]:
+    out = []
+    for sigma, angle in arcs:
+        c = p + sigma * r * _n(h)
+        out.append(("arc", c, sigma, r, h, angle))
+        h = h + sigma * angle
+        p = c - sigma * r * _n(h)
+    return out
+
+
+def _weave(pb: AirProblem, n: int, side: float, v: float,
+           head: list[tuple[tuple[str, str], Prim]]) -> list[tuple[tuple[str, str], Prim]] | None:
+    """S-turns: the longest straight of the shortest path flown as ``n`` cycles of arcs
+    ``theta, -2 theta, theta`` of radius ``R + v`` (``sin theta = L / (4 n (R + v))``)."""
+    base = shortest(pb.run_end, pb.psi0, pb.end, pb.psi_f, pb.radius)
+    if base is None:
+        return None
+    lines = [i for i, p in enumerate(base) if p[0] == "line" and prim_length(p) > 1.0]
+    if not lines:
+        return None
+    i = max(lines, key=lambda j: prim_length(base[j]))
+    a, b = base[i][1], base[i][2]
+    length, rr = prim_length(base[i]), pb.radius + v
+    if length > 4 * n * rr:
+        return None
+    theta = math.asin(length / (4 * n * rr))
+    sigma = int(side)
+    arcs = [(sigma, theta), (-sigma, 2 * theta), (sigma, theta)] * n
+    weave = _chain(a, math.atan2(b[1] - a[1], b[0] - a[0]), arcs, rr)
+    label = ("energy", f"S-turns x{n}")
+    return [*head, *((("approach", "approach"), p) for p in base[:i]),
+            *((label, p) for p in weave), *((("approach", "approach"), p) for p in base[i + 1:])]
+
+
+def _with_loops(prims: list[tuple[tuple[str, str], Prim]], k: int, where: str
+                ) -> list[tuple[tuple[str, str], Prim]] | None:
+    """Put ``k`` full orbits on the first (``where="first"``) or last turn."""
+    if k == 0:
+        return prims
+    arcs = [i for i, (_, p) in enumerate(prims) if p[0] == "arc"]
+    if not arcs:
+        return None
+    i = arcs[0] if where == "first" else arcs[-1]
+    label, p = prims[i]
+    loop = ("arc", p[1], p[2], p[3], p[4], TWO_PI * k)
+    return [*prims[:i], (("energy", f"{k} orbit{'s' if k > 1 else ''}"), loop), *prims[i:]]
+
+
+def _length(prims: list[tuple[tuple[str, str], Prim]] | None) -> float:
+    return math.nan if prims is None else float(sum(prim_length(p) for _, p in prims))
+
+
+def free_length_paths(pb: AirProblem, max_loops: int) -> Iterator[AirPath]:
+    """The paths of the families (module docstring) whose length is ``pb.length`` (to 1 mm),
+    lazily: the smallest parameter of each family, word, side and number of orbits."""
+    r = pb.radius
+    base = pb.shortest_length()
+    if not base <= pb.length + _TOL:
+        return
+    k_max = min(max_loops, int((pb.length - base) / (TWO_PI * r)) + 1)
+    v_max = TWO_PI * r + 4.0 * r
+    grid = v_max * np.linspace(0.0, 1.0, _SAMPLES) ** 1.5
+    specs = [(f, w, 1.0) for f in ("run", "final") for w in WORDS]
+    specs += [("away", w, sd) for w in WORDS for sd in (1.0, -1.0)]
+    specs += [("radius", w, 1.0) for w in CSC] + [("S", "", 1.0), ("S", "", -1.0)]
+    specs += [("weave", str(n), sd) for n in (1, 2, 3, 4) for sd in (1.0, -1.0)]
+    for fam, word, side in specs:
+        lengths = np.array([_length(_family_prims(pb, fam, word, float(v), side)) for v in grid])
+        for k in range(k_max + 1):
+            need = pb.length - TWO_PI * r * k
+            res = lengths - need
+            for j in range(len(grid) - 1):
+                if not (np.isfinite(res[j]) and np.isfinite(res[j + 1])) or res[j] * res[j + 1] > 0:
+                    continue
+                lo, hi, r_lo = float(grid[j]), float(grid[j + 1]), float(res[j])
+                for _ in range(_BISECTIONS):
+                    mid = 0.5 * (lo + hi)
+                    r_mid = _length(_family_prims(pb, fam, word, mid, side)) - need
+                    if not math.isfinite(r_mid):
+                        break
+                    if (r_mid > 0) == (r_lo > 0):
+                        lo, r_lo = mid, r_mid
+                    else:
+                        hi = mid
+                v = hi if abs(_length(_family_prims(pb, fam, word, hi, side)) - need) < abs(
+                    r_lo) else lo
+                prims = _family_prims(pb, fam, word, v, side)
+                if prims is None or abs(_length(prims) - need) > _TOL:
+                    continue
+                name = (f"{word} S-turn cycle(s) {'right' if side > 0 else 'left'} first, radius +"
+                        if fam == "weave" else
+                        f"S-turn {'right' if side > 0 else 'left'}" if fam == "S" else
+                        f"turn away {'right' if side > 0 else 'left'} then {word}"
+                        if fam == "away" else f"{fam} {word}") + f" {v:.1f} m"
+                for where in (("first", "last") if k else ("",)):
+                    full = _with_loops(prims, k, where)
+                    if full is not None:
+                        suffix = f", {k} orbit{'s' if k > 1 else ''} at the {where} turn" if k else ""
+                        yield AirPath(tuple(full), name + suffix, k, v)
+                break  # the smallest parameter of this family and k
+
+
+def ground_samples(path: AirPath, spacing_deg: float, speed: float, wind: Array
+                   ) -> tuple[Array, Array, list[tuple[str, str]]]:
+    """Ground points ``(M, 2)`` of an air path flown at ``speed`` (m/s) in ``wind`` (m/s), their
+    times ``(M,)`` (s) and the label of each segment (``M - 1``): arcs every ``spacing_deg``
+    of heading, lines by their ends (a straight line in the air is one over the ground)."""
+    pts, times, labels = [np.asarray(path.prims[0][1][1], dtype=float)], [0.0], []
+    s0 = 0.0
+    for label, prim in path.prims:
+        length = prim_length(prim)
+        if length <= 1e-9:
+            continue
+        if prim[0] == "arc":
+            m = max(1, math.ceil(math.degrees(prim[5]) / spacing_deg - 1e-9))
+        else:
+            m = 1
+        s = np.linspace(0.0, length, m + 1)[1:]
+        xy, _ = sample_prim(prim, s)
+        t = (s0 + s) / speed
+        pts.extend(xy + np.outer(t, wind[:2]))
+        times.extend(t)
+        labels.extend([label] * m)
+        s0 += length
+    return np.array(pts), np.array(times), labels

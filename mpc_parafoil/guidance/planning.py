@@ -1,0 +1,304 @@
+"""The planner: a feasible path database ``Gamma(h)`` from a release to a target, in a wind.
+
+:func:`plan` plans in the frame moving with the air (:mod:`mpc_parafoil.guidance.air_path`):
+for a planned symmetric brake ``b`` the vehicle glides at ``V(b)`` and sinks at ``s(b)`` (the
+polar, interpolated in brake), so the altitude ``D`` to lose before the final entry fixes the
+time ``T = D / s`` and the air-path length ``V T``; the final entry moves to ``FE - w T`` in the
+air frame. Every path of the free-length families with exactly that length is a candidate; it
+is mapped to the ground (``p(t) = a(t) + w t``, altitude ``h0 - s t``), checked clear of the
+facade and against the glide envelope (:meth:`PathDatabase.validate` with the margin), and
+scored by :func:`objective`. Brakes are tried from mid-range authority outward; a plan that
+fits only the unmargined range is a flagged last resort. With no brake and no final length
+that reaches, the refusal names what would make the release reachable
+(:func:`~mpc_parafoil.guidance.suggest.reach_suggestion`).
+Positions are ``[N, E, U]`` in m, angles rad clockwise from north, winds north-east-up in m/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from mpc_parafoil._checks import is_finite
+from mpc_parafoil.errors import GuidanceError
+from mpc_parafoil.guidance._common import TWO_PI, Array, _deg, _t, _vec3
+from mpc_parafoil.guidance.air_path import AirPath, AirProblem, free_length_paths, ground_samples
+from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
+from mpc_parafoil.guidance.path import PathDatabase
+from mpc_parafoil.guidance.plan import Leg, Plan
+from mpc_parafoil.guidance.planner_settings import PlannerSettings
+from mpc_parafoil.guidance.targets import GroundTarget, Target, WindowTarget
+from mpc_parafoil.guidance.turn_budget import TurnBudget
+
+__all__ = ["Approach", "approach", "brake_order", "objective", "plan"]
+
+N_BRAKES = 6  # planned brakes tried in [0, max_brake]
+CANDIDATES = 6  # flyable candidates compared per brake
+W_AUTHORITY, W_LENGTH, W_FACADE, W_LAST_RESORT, W_LOOP = 4.0, 0.1, 1.0, 10.0, 0.01
+
+
+@dataclass(frozen=True)
+class Approach:
+    """The air-frame problem of one final track, final length and brake, and its final."""
+
+    problem: AirProblem
+    brake: float
+    airspeed: float
+    sink: float
+    chi_f: float
+    glide_final: float
+    final_entry: Array  # ground [N, E, U]
+    ends: tuple[Array, ...]  # aim point (and the overshoot point of a window)
+
+
+def _aim(target: Target) -> Array:
+    return target.centre if isinstance(target, WindowTarget) else target.position
+
+
+def approach(p0: Array, psi0: float, target: Target, envelope: GlideEnvelope, w: Array,
+             s: PlannerSettings, budget: TurnBudget, chi_f: float, final_length: float,
+             brake: float) -> Approach | None:
+    """The air-frame problem at one brake (``None`` when the final track cannot be held or the
+    release is below the final entry)."""
+    v = float(np.interp(brake, envelope.delta_s, envelope.horizontal_speed))
+    sink = float(np.interp(brake, envelope.delta_s, envelope.sink_rate))
+    u = _t(chi_f)
+    w_n, w_t = float(w[:2] @ np.array([-u[1], u[0]])), float(w[:2] @ u)
+    if abs(w_n) >= v or math.sqrt(v * v - w_n * w_n) + w_t <= 0.0:
+        return None
+    psi_f = chi_f - math.asin(w_n / v)
+    g_f = (math.sqrt(v * v - w_n * w_n) + w_t) / sink
+    aim = _aim(target)
+    fe = np.array([*(aim[:2] - final_length * u), aim[2] + final_length / g_f])
+    ends = [np.array(aim, dtype=float)]
+    if isinstance(target, WindowTarget):
+        ends.append(np.array([*(aim[:2] + s.window_overshoot * u),
+                              aim[2] - s.window_overshoot / g_f]))
+    drop = float(p0[2] - fe[2])
+    if drop <= 0.0:
+        return None
+    t_total = drop / sink
+    pb = AirProblem(start=p0[:2].copy(), psi0=psi0, run=s.release_run,
+                    end=fe[:2] - w[:2] * t_total, psi_f=psi_f,
+                    radius=budget.air_radius(v, brake), length=v * t_total)
+    return Approach(pb, brake, v, sink, chi_f, g_f, fe, tuple(ends))
+
+
+def brake_order(envelope: GlideEnvelope, chi_f: float, w: Array, max_brake: float) -> list[float]:
+    """Planned brakes in ``[0, max_brake]``, nearest mid-range authority on the final first."""
+    brakes = np.linspace(0.0, max_brake, N_BRAKES)
+    lo, hi = glide_limits(envelope, [chi_f], w, 0.0)[0]
+    auth = []
+    for b in brakes:
+        v = float(np.interp(b, envelope.delta_s, envelope.horizontal_speed))
+        sink = float(np.interp(b, envelope.delta_s, envelope.sink_rate))
+        g = envelope.ground_glide_ratios(chi_f, w)  # per polar brake
+        g_b = float(np.interp(b, envelope.delta_s, np.nan_to_num(g, nan=v / sink)))
+        auth.append(abs((1 / g_b - 1 / hi) / (1 / lo - 1 / hi) - 0.5) if hi > lo else 0.0)
+    return [float(b) for _, b in sorted(zip(auth, brakes, strict=True))]
+
+
+def segment_authority(path: PathDatabase, limits: Array) -> Array:
+    """Fraction of each segment's drop range used: 0 at the best glide, 1 at the steepest."""
+    g = path.required_glide_ratios()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = (1.0 / g - 1.0 / limits[:, 1]) / (1.0 / limits[:, 0] - 1.0 / limits[:, 1])
+    return np.where(np.isfinite(f), f, 0.5)
+
+
+def objective(path: PathDatabase, authority: Array, clearance: float, s: PlannerSettings,
+              last_resort: bool, loops: int, reference_length: float) -> float:
+    """Selection objective (smaller is better): ``4 mean((f - 0.5)^2)`` length-weighted over the
+    segments, plus ``0.1 L / L_ref`` (path length over the straight distance plus the final),
+    plus ``(1 - (c - c_0) / c_0)^2`` when the facade clearance ``c`` is below twice the required
+    ``c_0``, plus 10 for a last resort and 0.01 per orbit."""
+    lengths = path.segment_lengths()
+    auth = float(np.sum(lengths * (authority - 0.5) ** 2) / max(lengths.sum(), 1e-9))
+    j = W_AUTHORITY * auth + W_LENGTH * path.length() / reference_length + W_LOOP * loops
+    c0 = s.facade_clearance
+    if c0 > 0.0 and math.isfinite(clearance) and clearance < 2.0 * c0:
+        j += W_FACADE * (1.0 - (clearance - c0) / c0) ** 2
+    return j + (W_LAST_RESORT if last_resort else 0.0)
+
+
+def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: GlideEnvelope,
+           w: Array, s: PlannerSettings, budget: TurnBudget, time: float, heading: float
+           ) -> Plan | None:
+    """The ground plan of one air path, or ``None`` when it is not clear or not flyable."""
+    pts, times, labels = ground_samples(air, 360.0 / s.polygon_sides, ap.airspeed, w)
+    if float(np.hypot(*(pts[-1] - ap.final_entry[:2]))) > 1e-3:
+        return None
+    clearance = math.inf
+    if isinstance(target, WindowTarget):
+        dense, _, _ = ground_samples(air, 2.0, ap.airspeed, w)
+        clearance = float(np.min(target.outside_distance(np.vstack([dense, pts]))))
+        if clearance < s.facade_clearance:
+            return None
+    alt = p0[2] - ap.sink * times
+    alt[-1] = ap.final_entry[2]
+    wp = np.vstack([np.column_stack([pts, alt]), *ap.ends])
+    try:
+        path = PathDatabase(wp)
+    except GuidanceError:
+        return None
+    regular = path.is_feasible(envelope, w, s.margin)
+    if not regular and not path.is_feasible(envelope, w, 0.0):
+        return None
+    limits = glide_limits(envelope, path.segment_tracks(), w, 0.0)
+    auth = segment_authority(path, limits)
+    labels = [*labels, *[("final", "final")] * len(ap.ends)]
+    legs: list[Leg] = []
+    lengths, drops = path.segment_lengths(), -np.diff(wp[:, 2])
+    for i, (kind, name) in enumerate(labels):
+        if legs and (legs[-1].kind, legs[-1].name) == (kind, name):
+            last = legs[-1]
+            legs[-1] = Leg(last.kind, name, last.first_segment, last.n_segments + 1,
+                           last.length + float(lengths[i]), last.drop + float(drops[i]))
+        else:
+            legs.append(Leg(kind, name, i, 1, float(lengths[i]), float(drops[i])))  # type: ignore[arg-type]
+    ref = float(np.hypot(*(_aim(target)[:2] - p0[:2]))) + ap.problem.radius
+    j = objective(path, auth, clearance, s, not regular, air.loops, ref)
+    d0 = np.diff(wp[:2, :2], axis=0)[0]
+    return Plan(path=path, legs=tuple(legs), target=target, wind=w, release_heading=heading,
+                initial_track=math.atan2(d0[1], d0[0]) % TWO_PI, turn_radius=ap.problem.radius,
+                final_track=ap.chi_f, final_glide_ratio=ap.glide_final, glide_limits=limits,
+                authority=float(np.sum(lengths * auth) / lengths.sum()), loops=air.loops,
+                pattern=air.family, extension=air.extension, settings=s, time=time,
+                brake=ap.brake, turn_rate=budget.plan_rate(ap.brake), airspeed=ap.airspeed,
+                sink_rate=ap.sink, segment_authority=auth, last_resort=not regular,
+                objective=j, budget=budget)
+
+
+def final_tracks(target: Target, p0: Array, wind: Array, settings: PlannerSettings
+                 ) -> list[float]:
+    """Final tracks to try, in order of preference, rad: a window's approach track; a ground
+    target's given track, or into the wind (straight in from the release in calm air), then
+    30, 60, ... 180 deg either side."""
+    if isinstance(target, WindowTarget):
+        return [target.approach_track]
+    if target.final_track_deg is not None:
+        return [math.radians(target.final_track_deg) % TWO_PI]
+    d = target.position[:2] - p0[:2]
+    if math.hypot(wind[0], wind[1]) >= settings.calm_wind:
+        first = math.atan2(-wind[1], -wind[0])
+    else:
+        first = math.atan2(d[1], d[0]) if np.hypot(*d) > 1e-9 else 0.0
+    steps = [0.0, *(sign * a for a in range(30, 180, 30) for sign in (1, -1)), 180.0]
+    return [(first + math.radians(a)) % TWO_PI for a in steps]
+
+
+def search(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
+           s: PlannerSettings, budget: TurnBudget, time: float) -> tuple[Plan | None, bool]:
+    """The best plan (or ``None``) and whether any brake reached the final entry at all."""
+    reached, best = False, None
+    for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
+        for chi_f in final_tracks(target, p0, w, s):
+            found = 0
+            for brake in brake_order(envelope, chi_f, w, s.max_brake):
+                ap = approach(p0, heading, target, envelope, w, s, budget, chi_f,
+                              final_length, brake)
+                if ap is None or not ap.problem.shortest_length() <= ap.problem.length:
+                    continue
+                reached = True
+                plans: list[Plan] = []
+                for air in free_length_paths(ap.problem, s.max_loops):
+                    q = _build(ap, air, p0, target, envelope, w, s, budget, time, heading)
+                    if q is not None:
+                        plans.append(q)
+                        if len(plans) >= CANDIDATES:
+                            break
+                for q in plans:
+                    if best is None or q.objective < best.objective:
+                        best = q
+                found += any(not q.last_resort for q in plans)
+                if found >= 1:
+                    break
+            if best is not None and not best.last_resort:
+                return best, reached
+        if best is not None:
+            return best, reached
+    return best, reached
+
+
+def plan(release_position: npt.ArrayLike, release_heading: float, target: Target,
+         envelope: GlideEnvelope, wind: npt.ArrayLike = (0.0, 0.0, 0.0),
+         settings: PlannerSettings | None = None, *, time: float = 0.0,
+         budget: TurnBudget | None = None) -> Plan:
+    """Plan a feasible path from a release point to a target (see the module docstring).
+
+    Parameters
+    ----------
+    release_position : (3,) array
+        ``[N, E, U]`` where the path starts, m.
+    release_heading : float
+        Heading there, rad clockwise from north: the path starts along it in the air.
+    target : GroundTarget or WindowTarget
+        Where the path ends.
+    envelope : GlideEnvelope
+        The vehicle's glide polar (and, without ``budget``, its largest turn rate).
+    wind : (3,) array
+        Constant wind, north-east-up, m/s; the vertical part is not planned with.
+    settings : PlannerSettings, optional
+        Defaults of :class:`PlannerSettings` when omitted.
+    time : float
+        Time stamp stored in the plan, s.
+    budget : TurnBudget, optional
+        The turn-rate budget (default :meth:`TurnBudget.from_envelope`).
+
+    Returns
+    -------
+    Plan
+        Its path passes ``path.validate(envelope, wind, settings.margin)`` unless
+        ``plan.last_resort`` (then it passes with no margin).
+
+    Raises
+    ------
+    GuidanceError
+        For malformed arguments, a wind the vehicle cannot make headway in, a release inside
+        the building, a target out of reach (with the change that would bring it in reach), or
+        (not seen on the envelope bench) no pattern clear of the facade.
+    """
+    from mpc_parafoil.guidance.suggest import reach_suggestion
+
+    s = PlannerSettings() if settings is None else settings
+    if not isinstance(s, PlannerSettings):
+        raise GuidanceError(f"settings: expected PlannerSettings, got {type(s).__name__}")
+    if not isinstance(target, GroundTarget | WindowTarget):
+        raise GuidanceError(f"target: expected a GroundTarget or WindowTarget, "
+                            f"got {type(target).__name__}")
+    if not isinstance(envelope, GlideEnvelope):
+        raise GuidanceError(f"envelope: expected a GlideEnvelope, got {type(envelope).__name__}")
+    b = TurnBudget.from_envelope(envelope) if budget is None else budget
+    if not isinstance(b, TurnBudget):
+        raise GuidanceError(f"budget: expected a TurnBudget, got {type(b).__name__}")
+    p0, w = _vec3("release_position", release_position), _vec3("wind", wind)
+    w = np.array([w[0], w[1], 0.0])
+    if not (is_finite(release_heading) and is_finite(time)):
+        raise GuidanceError(f"release_heading, time: expected finite numbers in rad and s, "
+                            f"got {release_heading!r}, {time!r}")
+    w_h, v_max = math.hypot(w[0], w[1]), float(envelope.horizontal_speed.max())
+    if w_h >= v_max:
+        raise GuidanceError(
+            f"wind: expected a horizontal wind below the fastest horizontal airspeed "
+            f"{v_max:.2f} m/s, got {w_h:.2f} m/s (the vehicle cannot make headway into it)")
+    if isinstance(target, WindowTarget) and float(target.outside_distance(p0)[0]) <= 0.0:
+        raise GuidanceError(
+            f"release_position: expected it outside the facade (on the side of the normal "
+            f"{target.normal_deg:g} deg), got {-float(target.outside_distance(p0)[0]):.1f} m "
+            f"inside")
+    found, reached = search(p0, float(release_heading), target, envelope, w, s, b, float(time))
+    if found is not None:
+        return found
+    if not reached:
+        raise GuidanceError(reach_suggestion(p0, float(release_heading), target, envelope, w,
+                                             s, b))
+    where = f" clear of the facade by {s.facade_clearance:g} m" if isinstance(
+        target, WindowTarget) else ""
+    raise GuidanceError(
+        f"plan: expected a pattern{where} (a pattern gap: the release is within reach at "
+        f"turns of {b.controller_rate * 180 / math.pi / (1 + b.margin):.1f} deg/s), got none "
+        f"among the families at brakes up to {s.max_brake:g}; final track "
+        f"{_deg(final_tracks(target, p0, w, s)[0]):.0f} deg")

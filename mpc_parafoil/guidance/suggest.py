@@ -1,0 +1,85 @@
+"""What would make an out-of-reach release reachable: the planner's refusal message.
+
+A release is *within reach* of the planner when, for some final track, final length (the
+preferred and the shortest) and planned brake up to ``max_brake``, the shortest air-frame path
+(:meth:`~mpc_parafoil.guidance.air_path.AirProblem.shortest_length`) is no longer than the
+air-path length the altitude gives (:func:`~mpc_parafoil.guidance.planning.approach`). The
+suggestion is found by bisection on each change alone: the release moved up, moved towards the
+target along the straight line, and the wind scaled down (its component against the line from
+the release to the target is reported).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mpc_parafoil.guidance._common import Array, _deg
+from mpc_parafoil.guidance.envelope import GlideEnvelope
+from mpc_parafoil.guidance.planner_settings import PlannerSettings
+from mpc_parafoil.guidance.targets import Target, WindowTarget
+from mpc_parafoil.guidance.turn_budget import TurnBudget
+
+__all__ = ["reach_suggestion", "within_reach"]
+
+_BISECTIONS = 24
+
+
+def within_reach(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
+                 s: PlannerSettings, budget: TurnBudget) -> bool:
+    """True when some final track, final length and brake reaches (module docstring)."""
+    from mpc_parafoil.guidance.planning import approach, final_tracks
+
+    for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
+        for chi_f in final_tracks(target, p0, w, s):
+            for brake in np.linspace(0.0, s.max_brake, 16):
+                ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, final_length,
+                              float(brake))
+                if ap is not None and ap.problem.shortest_length() <= ap.problem.length:
+                    return True
+    return False
+
+
+def _smallest(ok, lo: float, hi: float) -> float | None:  # type: ignore[no-untyped-def]
+    """Smallest x in [lo, hi] with ok(x), assuming ok is monotone; None if not ok(hi)."""
+    if not ok(hi):
+        return None
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi
+
+
+def reach_suggestion(p0: Array, heading: float, target: Target, envelope: GlideEnvelope,
+                     w: Array, s: PlannerSettings, budget: TurnBudget) -> str:
+    """The refusal message: what is out of reach and the change that brings it in reach."""
+    aim = target.centre if isinstance(target, WindowTarget) else target.position
+    d = aim[:2] - p0[:2]
+    dist, height = float(np.hypot(*d)), float(p0[2] - aim[2])
+    u = d / dist if dist > 0 else np.array([1.0, 0.0])
+
+    def reach(p: Array, wind: Array) -> bool:
+        return within_reach(p, heading, target, envelope, wind, s, budget)
+
+    changes = []
+    up = _smallest(lambda dh: reach(p0 + np.array([0.0, 0.0, dh]), w), 0.0, 2000.0)
+    if up is not None:
+        changes.append(f"at least {math.ceil(up)} m higher")
+    if dist > s.min_final_length:
+        near = _smallest(lambda dd: reach(np.array([*(p0[:2] + dd * u), p0[2]]), w), 0.0,
+                         dist - s.min_final_length)
+        if near is not None:
+            changes.append(f"{math.ceil(near)} m closer")
+    head = float(-(w[:2] @ u))
+    text = " or ".join(changes) if changes else "no change of height or distance alone"
+    if head > 0.0:
+        scale = _smallest(lambda c: reach(p0, (1.0 - c) * w), 0.0, 1.0)
+        if scale is not None:
+            text += (f", or with a headwind component below "
+                     f"{math.floor(10 * head * (1.0 - scale)) / 10:.1f} m/s")
+    return (f"target: expected it within reach, got {dist:.1f} m away with {height:.1f} m of "
+            f"altitude in the wind {np.round(w, 2).tolist()} m/s (headwind component "
+            f"{head:.2f} m/s on the bearing {_deg(math.atan2(u[1], u[0])):.0f} deg): no brake up "
+            f"to {s.max_brake:g} with turns of {math.degrees(budget.plan_rate(s.max_brake)):.1f}"
+            f" deg/s in the air reaches a final; release {text}")
