@@ -1,0 +1,273 @@
+"""An independent reachability check: a point-mass trajectory optimisation (CasADi / IPOPT).
+
+It answers "can the vehicle fly from this release to this target at all?" without the planner's
+patterns: a point mass in a constant horizontal wind ``w`` with the states ``N, E, U, psi`` and
+the controls brake ``b`` and turn rate ``r``,
+
+.. math::
+
+    \\dot N = V(b) \\cos\\psi + w_N, \\quad \\dot E = V(b) \\sin\\psi + w_E, \\quad
+    \\dot U = -s(b) \\left(1 + k (r / r_{full})^2\\right), \\quad \\dot\\psi = r,
+
+with ``V(b)``, ``s(b)`` cubic fits of the glide polar's straight-glide horizontal speed and sink,
+``|r| <= fraction x`` the steady full-asymmetric-brake turn rate at ``b`` (capped at the
+controllers' rate, :class:`~mpc_parafoil.guidance.turn_budget.TurnBudget` with no planner
+margin), ``k`` the extra sink of the steady full-aileron turn (turn performance), ``0 <= b <=
+max_brake``. It must reach the entry of a straight final of ``final_length`` on the target's
+final track (a window's approach track; any track for a ground target, whose final is then
+not imposed) at an altitude the final can be glided from with some brake, with the heading that
+holds the final track, and keep ``facade_clearance`` outside a window's facade at every node.
+Free final time, ``nodes`` intervals of RK4, several initial guesses (straight, S-turns, and the
+orbits that burn the excess length at mid brake, either way); flyable when IPOPT converges on any. Only the planner's margins are left
+out: no glide margin, no turn-rate margin, brake free along the path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import numpy.typing as npt
+
+from mpc_parafoil.guidance._common import Array, _t, _vec3
+from mpc_parafoil.guidance.targets import GroundTarget, Target, WindowTarget
+from mpc_parafoil.guidance.turn_budget import TurnBudget
+from mpc_parafoil.polar import GlidePolar, TurnPerformance
+
+__all__ = ["ReachabilityCheck", "ReachabilityResult"]
+
+
+@dataclass(frozen=True)
+class ReachabilityResult:
+    """Outcome of :meth:`ReachabilityCheck.check`.
+
+    Attributes
+    ----------
+    flyable : bool
+        IPOPT found a feasible trajectory.
+    time : float
+        Its duration to the final entry, s (NaN if none).
+    guess : str
+        The initial guess that converged (or ``""``).
+    states : (4, nodes + 1) array or None
+        ``N, E, U, psi`` of the trajectory.
+    """
+
+    flyable: bool
+    time: float
+    guess: str
+    states: Array | None = None
+
+
+class ReachabilityCheck:
+    """Point-mass reachability on a vehicle's polar and turn limits (module docstring).
+
+    Parameters
+    ----------
+    polar : GlidePolar
+        Straight glides over symmetric brake.
+    turns : TurnPerformance
+        Steady turns at one brake (for the extra sink of a turn).
+    budget : TurnBudget
+        Steady full-aileron turn rates over brake; its ``fraction`` and ``controller_rate``
+        bound ``|r|`` (its planner margin is not used).
+    max_brake, final_length, facade_clearance : float
+        Largest brake (0.75), final length (30 m), facade clearance (10 m).
+    nodes : int
+        RK4 intervals (40).
+    """
+
+    def __init__(self, polar: GlidePolar, turns: TurnPerformance, budget: TurnBudget,
+                 max_brake: float = 0.75, final_length: float = 30.0,
+                 facade_clearance: float = 10.0, nodes: int = 40) -> None:
+        ds = np.asarray(polar.delta_s, dtype=float)
+        self.max_brake, self.final_length = float(max_brake), float(final_length)
+        self.clearance, self.nodes, self.budget = float(facade_clearance), int(nodes), budget
+        self._v = np.polyfit(ds, np.asarray(polar.horizontal_speed, dtype=float), 3)
+        self._s = np.polyfit(ds, np.asarray(polar.sink_rate, dtype=float), 3)
+        sink = np.asarray(turns.sink_rate, dtype=float)
+        self.k_turn = float(sink.max() / sink.min() - 1.0)
+        self._r = np.polyfit(budget.delta_s, budget.steady_rate, min(3, budget.delta_s.size - 1))
+        grid = np.linspace(0.0, self.max_brake, 31)
+        self.speeds, self.sinks = np.polyval(self._v, grid), np.polyval(self._s, grid)
+        self._grid = grid
+        self._solvers: dict[bool, tuple[ca.Function, tuple[list[float], list[float]]]] = {}
+
+    # ------------------------------------------------------------------ model pieces
+    def _f(self, x: ca.MX, u: ca.MX, w: Array) -> ca.MX:
+        b, r = u[0], u[1]
+        v, s = ca.polyval(ca.DM(self._v), b), ca.polyval(ca.DM(self._s), b)
+        full = ca.polyval(ca.DM(self._r), b)
+        return ca.vertcat(v * ca.cos(x[3]) + w[0], v * ca.sin(x[3]) + w[1],
+                          -s * (1.0 + self.k_turn * (r / full) ** 2), r)
+
+    def _final(self, target: Target, w: Array) -> tuple[Array, float, float, float] | None:
+        """Final entry ``[N, E]``, final track, and the altitude band above the aim point."""
+        aim = target.centre if isinstance(target, WindowTarget) else target.position
+        chi = target.approach_track if isinstance(target, WindowTarget) else 0.0
+        u = _t(chi)
+        w_n, w_t = float(w[:2] @ np.array([-u[1], u[0]])), float(w[:2] @ u)
+        ok = np.abs(w_n) < self.speeds
+        vg = np.sqrt(np.where(ok, self.speeds**2 - w_n**2, 0.0)) + w_t
+        ok &= vg > 0
+        if not ok.any():
+            return None
+        g = vg[ok] / self.sinks[ok]
+        return (aim[:2] - self.final_length * u, chi, self.final_length / g.max(),
+                self.final_length / g.min())
+
+    # ------------------------------------------------------------------ the check
+    def check(self, release_position: npt.ArrayLike, release_heading: float, target: Target,
+              wind: npt.ArrayLike) -> ReachabilityResult:
+        """Is the target reachable from the release in the wind (only its horizontal part)?"""
+        p0, w = _vec3("release_position", release_position), _vec3("wind", wind)
+        w = np.array([w[0], w[1], 0.0])
+        aim = target.centre if isinstance(target, WindowTarget) else target.position
+        fin = self._final(target, w) if isinstance(target, WindowTarget) else None
+        if isinstance(target, WindowTarget) and fin is None:
+            return ReachabilityResult(False, math.nan, "")
+        end = fin[0] if fin is not None else aim[:2]
+        height = float(p0[2] - aim[2])
+        if height <= 0:
+            return ReachabilityResult(False, math.nan, "")
+        for name, turns in self._guesses(p0, end, height):
+            res = self._solve(p0, release_heading, target, w, fin, aim, turns, name)
+            if res.flyable:
+                return res
+        return ReachabilityResult(False, math.nan, "")
+
+    def _guesses(self, p0: Array, end: Array, height: float) -> list[tuple[str, float]]:
+        """Straight, then the orbits that burn the excess length at mid brake, either way."""
+        b = 0.5 * self.max_brake
+        v, s = float(np.polyval(self._v, b)), float(np.polyval(self._s, b))
+        excess = v * height / s - float(np.hypot(*(end - p0[:2])))
+        radius = v / (0.9 * self.budget.controller_rate)
+        k = max(0.5, round(2.0 * excess / (2.0 * math.pi * radius)) / 2.0)
+        return [("straight", 0.0), ("S-turns", math.nan), (f"{k:g} orbits right", k),
+                (f"{k:g} orbits left", -k), (f"{k + 0.5:g} orbits right", k + 0.5)]
+
+    def _build(self, window: bool) -> tuple[ca.Function, tuple[list[float], list[float]]]:
+        """The NLP solver of one target kind, parametrised by
+        ``[N0, E0, U0, psi0, wN, wE, N_f, E_f, U_lo, U_hi, chi, nN, nE, c_N, c_E]``."""
+        n = self.nodes
+        x, u, t_f = ca.MX.sym("x", 4, n + 1), ca.MX.sym("u", 2, n), ca.MX.sym("t_f")
+        par = ca.MX.sym("p", 15)
+        w = par[4:6]
+        dt = t_f / n
+        g, lbg, ubg = [x[:, 0] - par[0:4]], [0.0] * 4, [0.0] * 4
+        for k in range(n):
+            xk, uk = x[:, k], u[:, k]
+            k1 = self._f(xk, uk, w)
+            k2 = self._f(xk + dt / 2 * k1, uk, w)
+            k3 = self._f(xk + dt / 2 * k2, uk, w)
+            k4 = self._f(xk + dt * k3, uk, w)
+            g.append(x[:, k + 1] - (xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))
+            lbg += [0.0] * 4
+            ubg += [0.0] * 4
+            lim = self.budget.fraction * ca.polyval(ca.DM(self._r), uk[0])
+            g += [uk[1] - lim, uk[1] + lim]  # |r| <= fraction x steady, and the cap as a bound
+            lbg += [-ca.inf, 0.0]
+            ubg += [0.0, ca.inf]
+        g.append(x[0:2, n] - par[6:8])
+        lbg += [0.0, 0.0]
+        ubg += [0.0, 0.0]
+        if window:
+            g.append(x[2, n] - par[8])
+            g.append(x[2, n] - par[9])
+            lbg += [0.0, -ca.inf]
+            ubg += [ca.inf, 0.0]
+            v_n = ca.polyval(ca.DM(self._v), u[0, n - 1])
+            w_n = -w[0] * ca.sin(par[10]) + w[1] * ca.cos(par[10])
+            crab = par[10] - ca.asin(w_n / v_n)
+            g += [ca.sin(x[3, n] - crab), ca.cos(x[3, n] - crab)]
+            lbg += [0.0, 0.5]
+            ubg += [0.0, ca.inf]
+            out = (x[0, :] - par[13]) * par[11] + (x[1, :] - par[14]) * par[12]
+            g.append(out.T)
+            lbg += [self.clearance] * (n + 1)
+            ubg += [ca.inf] * (n + 1)
+        else:
+            g.append(x[2, n] - par[8])
+            lbg += [0.0]
+            ubg += [0.0]
+        z = ca.vertcat(ca.vec(x), ca.vec(u), t_f)
+        obj = ca.sumsqr(u[1, :]) * 1e-2 + ca.sumsqr(u[0, 1:] - u[0, :-1])
+        nlp = {"x": z, "p": par, "f": obj, "g": ca.vertcat(*g)}
+        opts = {"print_time": False, "ipopt": {"print_level": 0, "max_iter": 300, "sb": "yes",
+                                               "tol": 1e-6, "constr_viol_tol": 1e-5}}
+        return ca.nlpsol("reach", "ipopt", nlp, opts), (lbg, ubg)
+
+    def _solve(self, p0: Array, psi0: float, target: Target, w: Array,
+               fin: tuple[Array, float, float, float] | None, aim: Array, turns: float,
+               name: str) -> ReachabilityResult:
+        n, window = self.nodes, fin is not None
+        if window not in self._solvers:
+            self._solvers[window] = self._build(window)
+        solver, (lbg, ubg) = self._solvers[window]
+        if fin is not None:
+            assert isinstance(target, WindowTarget)
+            fe, chi, lo, hi = fin
+            par = [*p0, psi0, w[0], w[1], fe[0], fe[1], aim[2] + lo, aim[2] + hi, chi,
+                   *target.normal, target.centre[0], target.centre[1]]
+        else:
+            par = [*p0, psi0, w[0], w[1], aim[0], aim[1], aim[2], aim[2], 0.0, 1.0, 0.0, 0.0,
+                   0.0]
+        goal = (np.array([*fin[0], aim[2] + 0.5 * (fin[2] + fin[3])]) if fin is not None
+                else np.asarray(aim, dtype=float))
+        xs, us, t0 = self._initial(p0, psi0, w, goal, turns)
+        z0 = np.concatenate([xs.T.ravel(), us.T.ravel(), [t0]])
+        lbx = np.full(z0.size, -np.inf)
+        ubx = np.full(z0.size, np.inf)
+        nx = 4 * (n + 1)
+        lbx[nx:nx + 2 * n:2], ubx[nx:nx + 2 * n:2] = 0.0, self.max_brake
+        cap = self.budget.controller_rate
+        lbx[nx + 1:nx + 2 * n:2], ubx[nx + 1:nx + 2 * n:2] = -cap, cap
+        lbx[-1], ubx[-1] = 1.0, 600.0
+        sol = solver(x0=z0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        if not solver.stats()["success"]:
+            return ReachabilityResult(False, math.nan, "")
+        zs = np.asarray(sol["x"], dtype=float).ravel()
+        return ReachabilityResult(True, float(zs[-1]), name,
+                                  zs[:nx].reshape(n + 1, 4).T.copy())
+
+    def _initial(self, p0: Array, psi0: float, w: Array, aim: Array, turns: float
+                 ) -> tuple[Array, Array, float]:
+        """Forward-simulate a guess: mid brake, ``turns`` orbits at 0.9 of the rate limit
+        first (``NaN``: S-turns of 15 s period all along), then towards the goal ``aim`` (``[N, E, U]``: the final entry) as it moves in
+        the air frame; the duration from the altitude."""
+        n, b = self.nodes, 0.5 * self.max_brake
+        v, s = float(np.polyval(self._v, b)), float(np.polyval(self._s, b))
+        t_total = (p0[2] - aim[2]) / s
+        dt = t_total / n
+        rate = 0.9 * self.budget.controller_rate
+        weave = math.isnan(turns)
+        t_turn = 0.0 if weave else abs(turns) * 2 * math.pi / rate
+        xs, us = [np.array([p0[0], p0[1], p0[2], psi0])], []
+        for k in range(n):
+            xk = xs[-1]
+            if k * dt < t_turn:
+                r = math.copysign(rate, turns)
+            else:
+                d = aim[:2] - xk[:2] - w[:2] * (t_total - k * dt)
+                want = math.atan2(d[1], d[0])
+                err = (want - xk[3] + math.pi) % (2 * math.pi) - math.pi
+                r = err / dt + (0.7 * rate * math.sin(2 * math.pi * k * dt / 15.0) if weave
+                                else 0.0)
+                r = float(np.clip(r, -rate, rate))
+            us.append([b, r])
+            xs.append(xk + dt * np.array([v * math.cos(xk[3]) + w[0],
+                                          v * math.sin(xk[3]) + w[1], -s, r]))
+        return np.array(xs).T, np.array(us).T, t_total
+
+
+def default_check(model: object) -> tuple[ReachabilityCheck, TurnBudget]:
+    """The check of a ``rigid6`` model with the default settings, and its budget."""
+    from mpc_parafoil.polar import glide_polar, turn_performance
+
+    budget = TurnBudget.from_model(model)  # type: ignore[arg-type]
+    return ReachabilityCheck(glide_polar(model), turn_performance(model), budget), budget  # type: ignore[arg-type]
+
+
+_ = GroundTarget  # the ground-target branch of check() takes any final track
