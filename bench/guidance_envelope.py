@@ -5,6 +5,7 @@ Run from the repository root::
     python bench/guidance_envelope.py                # window and ground grids, JSON on stdout
     python bench/guidance_envelope.py --quick        # 2 heights x 1 distance x 4 directions
     python bench/guidance_envelope.py --check-all    # also run the check on planned releases
+    python bench/guidance_envelope.py --directions 4 # winds from 0, 90, 180, 270 deg only
     python bench/guidance_envelope.py --out result.json
 
 The grid is the issue's: release heights 60/100/150 m above the target x distances 120/200 m out
@@ -47,10 +48,11 @@ HEIGHTS, DISTANCES, SPEEDS = (60.0, 100.0, 150.0), (120.0, 200.0), (2.0, 3.66, 5
 CENTRE, NORMAL = np.array([0.0, 0.0, 10.0]), 180.0
 
 
-def releases(quick: bool) -> list[tuple[float, float, float, float]]:
+def releases(quick: bool, directions: int) -> list[tuple[float, float, float, float]]:
     """(height, distance, wind speed, wind from) of the grid."""
     heights, dists = ((60.0, 150.0), (120.0,)) if quick else (HEIGHTS, DISTANCES)
-    dirs = (0.0, 90.0, 180.0, 270.0) if quick else tuple(30.0 * k for k in range(12))
+    dirs = (0.0, 90.0, 180.0, 270.0) if quick else tuple(360.0 / directions * k
+                                                          for k in range(directions))
     winds = [(0.0, 0.0)] + [(s, d) for s in ((3.66,) if quick else SPEEDS) for d in dirs]
     return [(h, d, s, f) for h in heights for d in dists for s, f in winds]
 
@@ -110,6 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--check-all", action="store_true")
     ap.add_argument("--targets", default="window,ground")
+    ap.add_argument("--directions", type=int, default=12, help="wind directions (default 12)")
     ap.add_argument("--out", type=Path)
     args = ap.parse_args(argv)
     model = build_model(load_vehicle("warg-2006"), "rigid6")
@@ -120,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
            "v_design": trim(model, 0.5).horizontal_speed}
     rows = []
     for kind in args.targets.split(","):
-        for h, d, s, f in releases(args.quick):
+        for h, d, s, f in releases(args.quick, args.directions):
             rows.append(one(kind, h, d, s, f, ctx, args.check_all))
             print(f"{kind} {h:g} m {d:g} m {s:g} m/s from {f:g}: {rows[-1]['class']}"
                   f"{' (check: flyable)' if rows[-1].get('check_flyable') else ''}",

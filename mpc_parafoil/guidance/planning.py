@@ -17,7 +17,7 @@ Positions are ``[N, E, U]`` in m, angles rad clockwise from north, winds north-e
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -259,9 +259,10 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
     GuidanceError
         For malformed arguments, a wind the vehicle cannot make headway in, a release inside
         the building, a target out of reach (with the change that would bring it in reach), or
-        (not seen on the envelope bench) no pattern clear of the facade.
+        a pattern gap: too high for the shortest paths and their S-turns, too low for one more
+        orbit (with the height that allows the orbit).
     """
-    from mpc_parafoil.guidance.suggest import reach_suggestion
+    from mpc_parafoil.guidance.suggest import gap_message, reach_suggestion
 
     s = PlannerSettings() if settings is None else settings
     if not isinstance(s, PlannerSettings):
@@ -290,15 +291,14 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
             f"{target.normal_deg:g} deg), got {-float(target.outside_distance(p0)[0]):.1f} m "
             f"inside")
     found, reached = search(p0, float(release_heading), target, envelope, w, s, b, float(time))
+    if found is None and reached and b.margin > 0.0:
+        # last resort: turns at the controller's full rate (no planner margin on it)
+        found, _ = search(p0, float(release_heading), target, envelope, w, s,
+                          replace(b, margin=0.0), float(time))
+        found = replace(found, last_resort=True) if found is not None else None
     if found is not None:
         return found
     if not reached:
         raise GuidanceError(reach_suggestion(p0, float(release_heading), target, envelope, w,
                                              s, b))
-    where = f" clear of the facade by {s.facade_clearance:g} m" if isinstance(
-        target, WindowTarget) else ""
-    raise GuidanceError(
-        f"plan: expected a pattern{where} (a pattern gap: the release is within reach at "
-        f"turns of {b.controller_rate * 180 / math.pi / (1 + b.margin):.1f} deg/s), got none "
-        f"among the families at brakes up to {s.max_brake:g}; final track "
-        f"{_deg(final_tracks(target, p0, w, s)[0]):.0f} deg")
+    raise GuidanceError(gap_message(p0, float(release_heading), target, envelope, w, s, b))

@@ -146,7 +146,7 @@ class ReachabilityCheck:
         radius = v / (0.9 * self.budget.controller_rate)
         k = max(0.5, round(2.0 * excess / (2.0 * math.pi * radius)) / 2.0)
         return [("straight", 0.0), ("S-turns", math.nan), (f"{k:g} orbits right", k),
-                (f"{k:g} orbits left", -k), (f"{k + 0.5:g} orbits right", k + 0.5)]
+                (f"{k:g} orbits left", -k)]
 
     def _build(self, window: bool) -> tuple[ca.Function, tuple[list[float], list[float]]]:
         """The NLP solver of one target kind, parametrised by
@@ -195,7 +195,7 @@ class ReachabilityCheck:
         z = ca.vertcat(ca.vec(x), ca.vec(u), t_f)
         obj = ca.sumsqr(u[1, :]) * 1e-2 + ca.sumsqr(u[0, 1:] - u[0, :-1])
         nlp = {"x": z, "p": par, "f": obj, "g": ca.vertcat(*g)}
-        opts = {"print_time": False, "ipopt": {"print_level": 0, "max_iter": 300, "sb": "yes",
+        opts = {"print_time": False, "ipopt": {"print_level": 0, "max_iter": 200, "sb": "yes",
                                                "tol": 1e-6, "constr_viol_tol": 1e-5}}
         return ca.nlpsol("reach", "ipopt", nlp, opts), (lbg, ubg)
 

@@ -21,7 +21,7 @@ from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.targets import Target, WindowTarget
 from mpc_parafoil.guidance.turn_budget import TurnBudget
 
-__all__ = ["reach_suggestion", "within_reach"]
+__all__ = ["gap_message", "reach_suggestion", "within_reach"]
 
 _BISECTIONS = 24
 
@@ -83,3 +83,32 @@ def reach_suggestion(p0: Array, heading: float, target: Target, envelope: GlideE
             f"{head:.2f} m/s on the bearing {_deg(math.atan2(u[1], u[0])):.0f} deg): no brake up "
             f"to {s.max_brake:g} with turns of {math.degrees(budget.plan_rate(s.max_brake)):.1f}"
             f" deg/s in the air reaches a final; release {text}")
+
+
+def _orbit_fits(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
+                s: PlannerSettings, budget: TurnBudget) -> bool:
+    """Some brake has the length of the shortest path plus one full orbit."""
+    from mpc_parafoil.guidance.planning import approach, final_tracks
+
+    for chi_f in final_tracks(target, p0, w, s)[:1]:
+        for brake in np.linspace(0.0, s.max_brake, 16):
+            ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, s.final_length,
+                          float(brake))
+            if ap is not None and (ap.problem.shortest_length() + 2 * math.pi * ap.problem.radius
+                                   <= ap.problem.length):
+                return True
+    return False
+
+
+def gap_message(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
+                s: PlannerSettings, budget: TurnBudget) -> str:
+    """The refusal of a release in a pattern gap, with the height that fits a full orbit."""
+    up = _smallest(lambda dh: _orbit_fits(p0 + np.array([0.0, 0.0, dh]), heading, target,
+                                          envelope, w, s, budget), 0.0, 2000.0)
+    where = f" clear of the facade by {s.facade_clearance:g} m" if isinstance(
+        target, WindowTarget) else ""
+    hint = f"; release at least {math.ceil(up)} m higher (room for a full orbit)" if up else ""
+    return (f"plan: expected a pattern{where} that burns the altitude with turns of "
+            f"{math.degrees(budget.controller_rate):.1f} deg/s or less, got none: the release is "
+            f"too high for the shortest paths and their S-turns and too low for a full orbit "
+            f"(a pattern gap of a vehicle with a minimum turn radius){hint}")
