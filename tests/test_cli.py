@@ -225,8 +225,8 @@ ERROR_CASES = [
                  id="plan-final-length"),
     pytest.param(["plan", "--release", "3000,0,100", "--target", "ground:0,0,0"],
                  r"^target: expected it within reach, got 3000\.0 m away with 100\.0 m of "
-                 r"altitude; the best ground glide ratio on the track 180\.0 deg in the wind "
-                 r"\[0\.0, 0\.0, 0\.0\] m/s is 2\.692 \(margin 0\.05\), reaching 269\.2 m$",
+                 r"altitude in the wind \[0\.0, 0\.0, 0\.0\] m/s .*; release at least \d+ m "
+                 r"higher or \d+ m closer$",
                  id="plan-unreachable"),
     pytest.param(["plan", "--release=-100,0,200", "--target", "window:0,0,20,0"],
                  r"release_position: expected it outside the facade .*got 100\.0 m inside",
@@ -506,8 +506,8 @@ def test_linearize_table(capsys: pytest.CaptureFixture[str]) -> None:
 # ------------------------------------------------------------------------------ plan
 PLAN_KEYS = [
     "vehicle", "formulation", "munk_moment", "target", "wind_m_s", "release", "waypoints", "legs",
-    "required_glide_ratios", "segments", "totals", "time_s", "window_crossing", "command",
-    "outputs",
+    "required_glide_ratios", "segments", "brake_authority", "turns", "totals", "time_s",
+    "window_crossing", "command", "outputs",
 ]
 
 

@@ -51,3 +51,14 @@ def test_drop_argument_errors(tmp_path, capsys, extra: list[str], match: str) ->
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1, err
     assert re.search(match, err[0]), err[0]
+
+
+def test_drop_plan_only_prints_the_plan(tmp_path, capsys) -> None:
+    out = tmp_path / "drop"
+    assert main(["drop", "--plan-only", "--json", "--out", str(out)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert not out.exists()  # nothing flown, nothing written
+    assert {"waypoints", "legs", "brake_authority", "turns", "totals"} <= set(doc)
+    assert len(doc["brake_authority"]) == len(doc["waypoints"]) - 1
+    assert doc["turns"]["turn_rate_deg_s"] <= doc["turns"]["budget"]["controller_rate_deg_s"]
+    assert doc["legs"][-1]["kind"] == "final"

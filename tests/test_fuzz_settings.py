@@ -245,7 +245,9 @@ LOOKAHEAD = Spec(LookaheadSettings, GuidanceError, {
 PLANNER = Spec(PlannerSettings, GuidanceError, {
     "margin": num(_floats(0.0, 0.5, open_hi=True),
                   st.one_of(_below(0.0), _above(0.5, inclusive=True))),
-    "turn_safety": num(_floats(1.0, 10.0), _below(1.0)), "final_length": pos(),
+    "final_length": num(_floats(30.0, 1e3), _below(0.0, inclusive=True)),
+    "min_final_length": num(_floats(1e-3, 30.0), _below(0.0, inclusive=True)),
+    "max_brake": num(_floats(1e-3, 1.0), st.one_of(_below(0.0, inclusive=True), _above(1.0))),
     "window_overshoot": pos(), "facade_clearance": nonneg(), "release_run": nonneg(),
     "polygon_sides": integer(8, 720), "max_loops": integer(0, 1000), "calm_wind": nonneg(),
     "min_replan_interval": nonneg(), "wind_change": pos(), "max_deviation": pos(),

@@ -71,7 +71,8 @@ def reach_suggestion(p0: Array, heading: float, target: Target, envelope: GlideE
                          dist - s.min_final_length)
         if near is not None:
             changes.append(f"{math.ceil(near)} m closer")
-    head = float(-(w[:2] @ u))
+    head = float(-(w[:2] @ u)) + 0.0
+    head = 0.0 if abs(head) < 5e-3 else head
     text = " or ".join(changes) if changes else "no change of height or distance alone"
     if head > 0.0:
         scale = _smallest(lambda c: reach(p0, (1.0 - c) * w), 0.0, 1.0)
