@@ -339,7 +339,9 @@ def cmd_plan(args: argparse.Namespace, argv: Sequence[str]) -> int:
     model = _model(args.vehicle, args.formulation, args.munk)
     envelope = GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
     wind = ConstantWind(args.wind_speed, args.wind_from).at(0.0, args.release)
-    settings = PlannerSettings(margin=args.margin, final_length=args.final_length)
+    settings = PlannerSettings(margin=args.margin, final_length=args.final_length,
+                               min_final_length=min(args.final_length,
+                                                    PlannerSettings().min_final_length))
     result = plan(args.release, math.radians(args.heading), args.target, envelope, wind,
                   settings)
     out = _out_folder(args.out)
