@@ -37,7 +37,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpc_parafoil.guidance._common import TWO_PI, Array, _n, _t
-from mpc_parafoil.guidance.dubins import CSC, WORDS, Prim, dubins, prim_length, sample_prim, shortest
+from mpc_parafoil.guidance.dubins import (
+    CSC,
+    WORDS,
+    Prim,
+    dubins,
+    prim_length,
+    sample_prim,
+    shortest,
+)
 
 __all__ = ["AirPath", "AirProblem", "free_length_paths", "ground_samples"]
 
@@ -202,7 +210,7 @@ def _with_loops(prims: list[tuple[tuple[str, str], Prim]], k: int, where: str
     if not arcs:
         return None
     i = arcs[0] if where == "first" else arcs[-1]
-    label, p = prims[i]
+    _, p = prims[i]
     loop = ("arc", p[1], p[2], p[3], p[4], TWO_PI * k)
     return [*prims[:i], (("energy", f"{k} orbit{'s' if k > 1 else ''}"), loop), *prims[i:]]
 
@@ -256,7 +264,8 @@ def free_length_paths(pb: AirProblem, max_loops: int) -> Iterator[AirPath]:
                 for where in (("first", "last") if k else ("",)):
                     full = _with_loops(prims, k, where)
                     if full is not None:
-                        suffix = f", {k} orbit{'s' if k > 1 else ''} at the {where} turn" if k else ""
+                        suffix = (f", {k} orbit{'s' if k > 1 else ''} at the {where} turn"
+                                  if k else "")
                         yield AirPath(tuple(full), name + suffix, k, v)
                 break  # the smallest parameter of this family and k
 

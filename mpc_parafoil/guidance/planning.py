@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from mpc_parafoil._checks import is_finite
 from mpc_parafoil.errors import GuidanceError
-from mpc_parafoil.guidance._common import TWO_PI, Array, _deg, _t, _vec3
+from mpc_parafoil.guidance._common import TWO_PI, Array, _t, _vec3
 from mpc_parafoil.guidance.air_path import AirPath, AirProblem, free_length_paths, ground_samples
 from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
 from mpc_parafoil.guidance.path import PathDatabase

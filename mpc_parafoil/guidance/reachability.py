@@ -18,25 +18,30 @@ final track (a window's approach track; any track for a ground target, whose fin
 not imposed) at an altitude the final can be glided from with some brake, with the heading that
 holds the final track, and keep ``facade_clearance`` outside a window's facade at every node.
 Free final time, ``nodes`` intervals of RK4, several initial guesses (straight, S-turns, and the
-orbits that burn the excess length at mid brake, either way); flyable when IPOPT converges on any. Only the planner's margins are left
-out: no glide margin, no turn-rate margin, brake free along the path.
+orbits that burn the excess length at mid brake, either way); flyable when IPOPT converges on
+any. Only the planner's margins are left out: no glide margin, no turn-rate margin, brake free
+along the path.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
 from mpc_parafoil.guidance._common import Array, _t, _vec3
-from mpc_parafoil.guidance.targets import GroundTarget, Target, WindowTarget
+from mpc_parafoil.guidance.targets import Target, WindowTarget
 from mpc_parafoil.guidance.turn_budget import TurnBudget
 from mpc_parafoil.polar import GlidePolar, TurnPerformance
 
-__all__ = ["ReachabilityCheck", "ReachabilityResult"]
+if TYPE_CHECKING:
+    from mpc_parafoil.model import ParafoilModel
+
+__all__ = ["ReachabilityCheck", "ReachabilityResult", "default_check"]
 
 
 @dataclass(frozen=True)
@@ -92,11 +97,10 @@ class ReachabilityCheck:
         self._r = np.polyfit(budget.delta_s, budget.steady_rate, min(3, budget.delta_s.size - 1))
         grid = np.linspace(0.0, self.max_brake, 31)
         self.speeds, self.sinks = np.polyval(self._v, grid), np.polyval(self._s, grid)
-        self._grid = grid
         self._solvers: dict[bool, tuple[ca.Function, tuple[list[float], list[float]]]] = {}
 
     # ------------------------------------------------------------------ model pieces
-    def _f(self, x: ca.MX, u: ca.MX, w: Array) -> ca.MX:
+    def _f(self, x: ca.MX, u: ca.MX, w: Any) -> ca.MX:
         b, r = u[0], u[1]
         v, s = ca.polyval(ca.DM(self._v), b), ca.polyval(ca.DM(self._s), b)
         full = ca.polyval(ca.DM(self._r), b)
@@ -197,7 +201,7 @@ class ReachabilityCheck:
         nlp = {"x": z, "p": par, "f": obj, "g": ca.vertcat(*g)}
         opts = {"print_time": False, "ipopt": {"print_level": 0, "max_iter": 200, "sb": "yes",
                                                "tol": 1e-6, "constr_viol_tol": 1e-5}}
-        return ca.nlpsol("reach", "ipopt", nlp, opts), (lbg, ubg)
+        return ca.nlpsol("reach", "ipopt", nlp, opts), (lbg, ubg)  # type: ignore[arg-type]
 
     def _solve(self, p0: Array, psi0: float, target: Target, w: Array,
                fin: tuple[Array, float, float, float] | None, aim: Array, turns: float,
@@ -235,8 +239,9 @@ class ReachabilityCheck:
     def _initial(self, p0: Array, psi0: float, w: Array, aim: Array, turns: float
                  ) -> tuple[Array, Array, float]:
         """Forward-simulate a guess: mid brake, ``turns`` orbits at 0.9 of the rate limit
-        first (``NaN``: S-turns of 15 s period all along), then towards the goal ``aim`` (``[N, E, U]``: the final entry) as it moves in
-        the air frame; the duration from the altitude."""
+        first (``NaN``: S-turns of 15 s period all along), then towards the goal ``aim``
+        (``[N, E, U]``: the final entry) as it moves in the air frame; the duration from the
+        altitude."""
         n, b = self.nodes, 0.5 * self.max_brake
         v, s = float(np.polyval(self._v, b)), float(np.polyval(self._s, b))
         t_total = (p0[2] - aim[2]) / s
@@ -262,12 +267,10 @@ class ReachabilityCheck:
         return np.array(xs).T, np.array(us).T, t_total
 
 
-def default_check(model: object) -> tuple[ReachabilityCheck, TurnBudget]:
+def default_check(model: ParafoilModel) -> tuple[ReachabilityCheck, TurnBudget]:
     """The check of a ``rigid6`` model with the default settings, and its budget."""
     from mpc_parafoil.polar import glide_polar, turn_performance
 
-    budget = TurnBudget.from_model(model)  # type: ignore[arg-type]
-    return ReachabilityCheck(glide_polar(model), turn_performance(model), budget), budget  # type: ignore[arg-type]
+    budget = TurnBudget.from_model(model)
+    return ReachabilityCheck(glide_polar(model), turn_performance(model), budget), budget
 
-
-_ = GroundTarget  # the ground-target branch of check() takes any final track

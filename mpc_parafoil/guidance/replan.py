@@ -20,8 +20,8 @@ from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
 from mpc_parafoil.guidance.plan import Plan
 from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.planning import plan
-from mpc_parafoil.guidance.turn_budget import TurnBudget
 from mpc_parafoil.guidance.targets import Target
+from mpc_parafoil.guidance.turn_budget import TurnBudget
 
 __all__ = ["ReplanEvent", "Replanner"]
 

@@ -12,6 +12,7 @@ the release to the target is reported).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -41,7 +42,7 @@ def within_reach(p0: Array, heading: float, target: Target, envelope: GlideEnvel
     return False
 
 
-def _smallest(ok, lo: float, hi: float) -> float | None:  # type: ignore[no-untyped-def]
+def _smallest(ok: Callable[[float], bool], lo: float, hi: float) -> float | None:
     """Smallest x in [lo, hi] with ok(x), assuming ok is monotone; None if not ok(hi)."""
     if not ok(hi):
         return None
