@@ -156,8 +156,8 @@ class ReachabilityCheck:
         """The NLP solver of one target kind, parametrised by
         ``[N0, E0, U0, psi0, wN, wE, N_f, E_f, U_lo, U_hi, chi, nN, nE, c_N, c_E]``."""
         n = self.nodes
-        x, u, t_f = ca.MX.sym("x", 4, n + 1), ca.MX.sym("u", 2, n), ca.MX.sym("t_f")
-        par = ca.MX.sym("p", 15)
+        x, u, t_f = ca.SX.sym("x", 4, n + 1), ca.SX.sym("u", 2, n), ca.SX.sym("t_f")
+        par = ca.SX.sym("p", 15)
         w = par[4:6]
         dt = t_f / n
         g, lbg, ubg = [x[:, 0] - par[0:4]], [0.0] * 4, [0.0] * 4
