@@ -223,6 +223,53 @@ def search(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w
     return best, reached
 
 
+MAX_KINK = math.radians(45.0)
+
+
+def straight_in(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
+                s: PlannerSettings, budget: TurnBudget, time: float) -> Plan | None:
+    """The last resort: one straight air-frame leg from the release to the final entry at the
+    brake that makes its length exactly ``V T`` (bisection in brake), with kinks of at most
+    45 deg at both ends (the references round them); flagged ``last_resort``."""
+    for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
+        chi_f = final_tracks(target, p0, w, s)[0]
+
+        def gap(brake: float, chi_f: float = chi_f, final_length: float = final_length) -> float:
+            ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, final_length, brake)
+            if ap is None:
+                return math.nan
+            return ap.problem.length - float(np.hypot(*(ap.problem.end - p0[:2])))
+
+        grid = np.linspace(0.0, s.max_brake, 31)
+        vals = [gap(float(b)) for b in grid]
+        for j in range(len(grid) - 1):
+            lo, hi, g_lo = float(grid[j]), float(grid[j + 1]), vals[j]
+            if not (math.isfinite(g_lo) and math.isfinite(vals[j + 1])) or g_lo * vals[j + 1] > 0:
+                continue
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                g_mid = gap(mid)
+                lo, hi, g_lo = (mid, hi, g_mid) if (g_mid > 0) == (g_lo > 0) else (lo, mid, g_lo)
+            ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, final_length, lo)
+            if ap is None:
+                continue
+            d = ap.problem.end - p0[:2]
+            psi = math.atan2(d[1], d[0])
+            kinks = [abs((psi - a + math.pi) % TWO_PI - math.pi)
+                     for a in (heading, ap.problem.psi_f)]
+            if max(kinks) > MAX_KINK:
+                continue
+            pb = replace(ap.problem, run=0.0, length=float(np.hypot(*d)))
+            air = AirPath(((("approach", "straight in"), ("line", p0[:2].copy(),
+                                                          ap.problem.end.copy())),),
+                          "straight in", 0, 0.0)
+            q = _build(replace(ap, problem=pb), air, p0, target, envelope, w, s, budget, time,
+                       heading)
+            if q is not None:
+                return replace(q, last_resort=True, objective=q.objective + W_LAST_RESORT)
+    return None
+
+
 def plan(release_position: npt.ArrayLike, release_heading: float, target: Target,
          envelope: GlideEnvelope, wind: npt.ArrayLike = (0.0, 0.0, 0.0),
          settings: PlannerSettings | None = None, *, time: float = 0.0,
@@ -296,6 +343,8 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
         found, _ = search(p0, float(release_heading), target, envelope, w, s,
                           replace(b, margin=0.0), float(time))
         found = replace(found, last_resort=True) if found is not None else None
+    if found is None:
+        found = straight_in(p0, float(release_heading), target, envelope, w, s, b, float(time))
     if found is not None:
         return found
     if not reached:

@@ -100,7 +100,7 @@ class ReachabilityCheck:
         self._solvers: dict[bool, tuple[ca.Function, tuple[list[float], list[float]]]] = {}
 
     # ------------------------------------------------------------------ model pieces
-    def _f(self, x: ca.MX, u: ca.MX, w: Any) -> ca.MX:
+    def _f(self, x: ca.SX, u: ca.SX, w: Any) -> ca.SX:
         b, r = u[0], u[1]
         v, s = ca.polyval(ca.DM(self._v), b), ca.polyval(ca.DM(self._s), b)
         full = ca.polyval(ca.DM(self._r), b)
