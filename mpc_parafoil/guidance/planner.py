@@ -7,7 +7,8 @@ moving with the air, with free-length patterns), its settings
 (:class:`~mpc_parafoil.guidance.plan.Plan`, :class:`~mpc_parafoil.guidance.plan.Leg`), the
 targets (:mod:`mpc_parafoil.guidance.targets`) and the in-flight re-planner
 (:class:`~mpc_parafoil.guidance.replan.Replanner`). The modules import in one direction:
-``planner -> replan -> planning -> air_path -> dubins``; none imports this one.
+``planner -> replan -> planning -> suggest -> approach -> air_path -> dubins``; none imports
+this one.
 """
 
 from __future__ import annotations

@@ -17,74 +17,29 @@ Positions are ``[N, E, U]`` in m, angles rad clockwise from north, winds north-e
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
 
 from mpc_parafoil._checks import is_finite
 from mpc_parafoil.errors import GuidanceError
-from mpc_parafoil.guidance._common import TWO_PI, Array, _t, _vec3
-from mpc_parafoil.guidance.air_path import AirPath, AirProblem, free_length_paths, ground_samples
+from mpc_parafoil.guidance._common import TWO_PI, Array, _vec3
+from mpc_parafoil.guidance.air_path import AirPath, free_length_paths, ground_samples
+from mpc_parafoil.guidance.approach import Approach, aim_point, approach, final_tracks
 from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.plan import Leg, Plan
 from mpc_parafoil.guidance.planner_settings import PlannerSettings
+from mpc_parafoil.guidance.suggest import gap_message, reach_suggestion
 from mpc_parafoil.guidance.targets import GroundTarget, Target, WindowTarget
 from mpc_parafoil.guidance.turn_budget import TurnBudget
 
-__all__ = ["Approach", "approach", "brake_order", "objective", "plan"]
+__all__ = ["brake_order", "objective", "plan", "search", "straight_in"]
 
 N_BRAKES = 6  # planned brakes tried in [0, max_brake]
 CANDIDATES = 6  # flyable candidates compared per brake
 W_AUTHORITY, W_LENGTH, W_FACADE, W_LAST_RESORT, W_LOOP = 4.0, 0.1, 1.0, 10.0, 0.01
-
-
-@dataclass(frozen=True)
-class Approach:
-    """The air-frame problem of one final track, final length and brake, and its final."""
-
-    problem: AirProblem
-    brake: float
-    airspeed: float
-    sink: float
-    chi_f: float
-    glide_final: float
-    final_entry: Array  # ground [N, E, U]
-    ends: tuple[Array, ...]  # aim point (and the overshoot point of a window)
-
-
-def _aim(target: Target) -> Array:
-    return target.centre if isinstance(target, WindowTarget) else target.position
-
-
-def approach(p0: Array, psi0: float, target: Target, envelope: GlideEnvelope, w: Array,
-             s: PlannerSettings, budget: TurnBudget, chi_f: float, final_length: float,
-             brake: float) -> Approach | None:
-    """The air-frame problem at one brake (``None`` when the final track cannot be held or the
-    release is below the final entry)."""
-    v = float(np.interp(brake, envelope.delta_s, envelope.horizontal_speed))
-    sink = float(np.interp(brake, envelope.delta_s, envelope.sink_rate))
-    u = _t(chi_f)
-    w_n, w_t = float(w[:2] @ np.array([-u[1], u[0]])), float(w[:2] @ u)
-    if abs(w_n) >= v or math.sqrt(v * v - w_n * w_n) + w_t <= 0.0:
-        return None
-    psi_f = chi_f - math.asin(w_n / v)
-    g_f = (math.sqrt(v * v - w_n * w_n) + w_t) / sink
-    aim = _aim(target)
-    fe = np.array([*(aim[:2] - final_length * u), aim[2] + final_length / g_f])
-    ends = [np.array(aim, dtype=float)]
-    if isinstance(target, WindowTarget):
-        ends.append(np.array([*(aim[:2] + s.window_overshoot * u),
-                              aim[2] - s.window_overshoot / g_f]))
-    drop = float(p0[2] - fe[2])
-    if drop <= 0.0:
-        return None
-    t_total = drop / sink
-    pb = AirProblem(start=p0[:2].copy(), psi0=psi0, run=s.release_run,
-                    end=fe[:2] - w[:2] * t_total, psi_f=psi_f,
-                    radius=budget.air_radius(v, brake), length=v * t_total)
-    return Approach(pb, brake, v, sink, chi_f, g_f, fe, tuple(ends))
 
 
 def brake_order(envelope: GlideEnvelope, chi_f: float, w: Array, max_brake: float) -> list[float]:
@@ -159,7 +114,7 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
                            last.length + float(lengths[i]), last.drop + float(drops[i]))
         else:
             legs.append(Leg(kind, name, i, 1, float(lengths[i]), float(drops[i])))  # type: ignore[arg-type]
-    ref = float(np.hypot(*(_aim(target)[:2] - p0[:2]))) + ap.problem.radius
+    ref = float(np.hypot(*(aim_point(target)[:2] - p0[:2]))) + ap.problem.radius
     j = objective(path, auth, clearance, s, not regular, air.loops, ref)
     d0 = np.diff(wp[:2, :2], axis=0)[0]
     return Plan(path=path, legs=tuple(legs), target=target, wind=w, release_heading=heading,
@@ -170,24 +125,6 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
                 brake=ap.brake, turn_rate=budget.plan_rate(ap.brake), airspeed=ap.airspeed,
                 sink_rate=ap.sink, segment_authority=auth, last_resort=not regular,
                 objective=j, budget=budget)
-
-
-def final_tracks(target: Target, p0: Array, wind: Array, settings: PlannerSettings
-                 ) -> list[float]:
-    """Final tracks to try, in order of preference, rad: a window's approach track; a ground
-    target's given track, or into the wind (straight in from the release in calm air), then
-    30, 60, ... 180 deg either side."""
-    if isinstance(target, WindowTarget):
-        return [target.approach_track]
-    if target.final_track_deg is not None:
-        return [math.radians(target.final_track_deg) % TWO_PI]
-    d = target.position[:2] - p0[:2]
-    if math.hypot(wind[0], wind[1]) >= settings.calm_wind:
-        first = math.atan2(-wind[1], -wind[0])
-    else:
-        first = math.atan2(d[1], d[0]) if np.hypot(*d) > 1e-9 else 0.0
-    steps = [0.0, *(sign * a for a in range(30, 180, 30) for sign in (1, -1)), 180.0]
-    return [(first + math.radians(a)) % TWO_PI for a in steps]
 
 
 def search(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
@@ -309,8 +246,6 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
         a pattern gap: too high for the shortest paths and their S-turns, too low for one more
         orbit (with the height that allows the orbit).
     """
-    from mpc_parafoil.guidance.suggest import gap_message, reach_suggestion
-
     s = PlannerSettings() if settings is None else settings
     if not isinstance(s, PlannerSettings):
         raise GuidanceError(f"settings: expected PlannerSettings, got {type(s).__name__}")

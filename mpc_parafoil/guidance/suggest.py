@@ -3,7 +3,7 @@
 A release is *within reach* of the planner when, for some final track, final length (the
 preferred and the shortest) and planned brake up to ``max_brake``, the shortest air-frame path
 (:meth:`~mpc_parafoil.guidance.air_path.AirProblem.shortest_length`) is no longer than the
-air-path length the altitude gives (:func:`~mpc_parafoil.guidance.planning.approach`). The
+air-path length the altitude gives (:func:`~mpc_parafoil.guidance.approach.approach`). The
 suggestion is found by bisection on each change alone: the release moved up, moved towards the
 target along the straight line, and the wind scaled down (its component against the line from
 the release to the target is reported).
@@ -17,6 +17,7 @@ from collections.abc import Callable
 import numpy as np
 
 from mpc_parafoil.guidance._common import Array, _deg
+from mpc_parafoil.guidance.approach import approach, final_tracks
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.targets import Target, WindowTarget
@@ -30,8 +31,6 @@ _BISECTIONS = 24
 def within_reach(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
                  s: PlannerSettings, budget: TurnBudget) -> bool:
     """True when some final track, final length and brake reaches (module docstring)."""
-    from mpc_parafoil.guidance.planning import approach, final_tracks
-
     for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
         for chi_f in final_tracks(target, p0, w, s):
             for brake in np.linspace(0.0, s.max_brake, 16):
@@ -90,8 +89,6 @@ def reach_suggestion(p0: Array, heading: float, target: Target, envelope: GlideE
 def _orbit_fits(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
                 s: PlannerSettings, budget: TurnBudget) -> bool:
     """Some brake has the length of the shortest path plus one full orbit."""
-    from mpc_parafoil.guidance.planning import approach, final_tracks
-
     for chi_f in final_tracks(target, p0, w, s)[:1]:
         for brake in np.linspace(0.0, s.max_brake, 16):
             ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, s.final_length,

@@ -28,6 +28,7 @@ import numpy as np
 from mpc_parafoil._checks import float_array, is_finite, short_repr
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import Array
+from mpc_parafoil.trim import trim
 
 if TYPE_CHECKING:
     from mpc_parafoil.guidance.envelope import GlideEnvelope
@@ -89,8 +90,6 @@ class TurnBudget:
                                                                           1.0),
                    **kwargs: Any) -> TurnBudget:
         """Trim the steady turn at full asymmetric brake (``delta_a = 1``) at each brake."""
-        from mpc_parafoil.trim import trim
-
         rates = [abs(float(trim(model, float(b), 1.0).turn_rate)) for b in brakes]
         return cls(np.asarray(brakes, dtype=float), np.asarray(rates), **kwargs)
 
