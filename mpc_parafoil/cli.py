@@ -368,6 +368,9 @@ def build_parser() -> argparse.ArgumentParser:
                      metavar="S", help="sample time of the MPCs, s (default 0.25; overrides "
                                        "--settings)")
     drp.add_argument("--json", action="store_true", help="print one JSON object")
+    drp.add_argument("--plan-only", action="store_true",
+                     help="plan the scenario and print the plan (waypoints, legs, brake "
+                          "authority, turn radii) without flying it")
     drp.add_argument("--out", type=Path, default=Path("results/drop"), metavar="DIR",
                      help="output folder (default results/drop)")
     drp.set_defaults(handler=_command("cmd_drop"))

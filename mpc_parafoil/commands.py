@@ -324,7 +324,10 @@ def cmd_plan(args: argparse.Namespace, argv: Sequence[str]) -> int:
     envelope = GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
     wind = ConstantWind(args.wind_speed, args.wind_from).at(0.0, args.release)
     given = {"margin": args.margin, "final_length": args.final_length}
-    settings = PlannerSettings(**{k: v for k, v in given.items() if v is not None})
+    kw: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
+    if args.final_length is not None:  # a short final also lowers the shortest one allowed
+        kw["min_final_length"] = min(args.final_length, PlannerSettings().min_final_length)
+    settings = PlannerSettings(**kw)
     result = plan(args.release, math.radians(args.heading), args.target, envelope, wind,
                   settings)
     out = _out_folder(args.out)
@@ -400,6 +403,20 @@ def _drop_settings(args: argparse.Namespace) -> dict[str, Any]:
     return blocks
 
 
+def _drop_plan_only(args: argparse.Namespace, scenario: Any) -> int:
+    from mpc_parafoil.drop import plan_drop
+
+    planned, _, _ = plan_drop(scenario, _model(args.vehicle, "rigid6", False))
+    if args.json:
+        print_json(planned.to_dict())
+        return EXIT_OK
+    t = planned.to_dict()["totals"]
+    print(f"plan: {t['pattern']}; brake {t['brake']:.2f}, authority {t['authority']:.2f}"
+          f"{' (last resort)' if t['last_resort'] else ''}; turn radius in the air "
+          f"{t['turn_radius_m']:.1f} m; {t['length_m']:.1f} m of path, {t['segments']} segments")
+    return EXIT_OK
+
+
 def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from mpc_parafoil.drop import DropScenario, run_drop
     from mpc_parafoil.plots.flight import plot_drop
@@ -410,6 +427,8 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
         seed=args.seed, dispersion=args.dispersion, release_height=args.release_height,
         release_distance=args.release_distance, **_drop_settings(args),
     )
+    if args.plan_only:
+        return _drop_plan_only(args, scenario)
     controllers = cast(tuple[Literal["lmpc", "pp", "nmpc"], ...],
                        {"both": ("lmpc", "pp"), "all": ("lmpc", "pp", "nmpc")}.get(
                            args.controller, (args.controller,)))
