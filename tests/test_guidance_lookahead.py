@@ -374,7 +374,7 @@ def test_on_a_straight_path_the_commanded_track_is_the_path_track(
     cmd = lookahead_command(path, x, wind, None, airspeed)
     assert abs(wrap(cmd.track - track)) < 1e-9
     assert abs(cmd.cross_track) < 1e-6
-    assert abs(cmd.heading - psi0) < math.pi
+    assert abs(cmd.heading - psi0) <= math.pi + 1e-12  # unwrapped next to psi0 (pi: either side)
     ground = airspeed * np.array([math.cos(cmd.heading), math.sin(cmd.heading)]) + wind[:2]
     np.testing.assert_allclose(ground, cmd.ground_speed * np.array([math.cos(track),
                                                                     math.sin(track)]),
