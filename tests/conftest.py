@@ -1,4 +1,5 @@
-"""Shared fixtures: vehicles, models, the seed's release state, and the tiny study."""
+"""Shared fixtures: vehicles, models, the seed's release state, and the tiny study; the slow
+tier (``tests/slow_tests.txt``)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,23 @@ import pytest
 from mpc_parafoil.model import ParafoilModel, build_model
 from mpc_parafoil.simulate import release_state
 from mpc_parafoil.vehicle import Vehicle, load_vehicle
+
+SLOW_TESTS = Path(__file__).with_name("slow_tests.txt")
+
+
+def _slow_tests() -> frozenset[str]:
+    lines = SLOW_TESTS.read_text(encoding="utf-8").splitlines() if SLOW_TESTS.exists() else []
+    return frozenset(ln.split("#")[0].strip() for ln in lines if ln.split("#")[0].strip())
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark ``slow`` every test function listed in ``tests/slow_tests.txt`` (all of its
+    parameter cases), beside those marked in their files: ``python -m pytest -q`` deselects
+    them (pyproject's addopts), ``-m "slow or not slow"`` runs the full tier."""
+    listed = _slow_tests()
+    for item in items:
+        if item.nodeid.split("[")[0] in listed:
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")

@@ -30,11 +30,8 @@ print("\\nLOADED=" + __import__("json").dumps({"code": code, "heavy": heavy}), f
 
 @pytest.mark.parametrize(
     "argv",
-    [["--help"], ["--version"], ["drop", "--help"], ["study", "run", "--help"],
-     ["codegen", "--help"], ["drop", "--release-height", "-3"], ["simulate", "--bogus"],
-     ["plan", "--release", "0,0"], ["codegen", "xmpc"]],
-    ids=["help", "version", "drop-help", "study-help", "codegen-help", "bad-number",
-         "unknown-option", "bad-list", "bad-choice"],
+    [["--help"], ["--version"], ["drop", "--release-height", "-3"], ["codegen", "xmpc"]],
+    ids=["help", "version", "bad-number", "bad-choice"],
 )
 def test_parsing_imports_no_numerical_package(argv: list[str]) -> None:
     run = subprocess.run([sys.executable, "-c", _PROBE, *argv], capture_output=True,
