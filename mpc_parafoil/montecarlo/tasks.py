@@ -422,7 +422,7 @@ def fly_drop(task: DropTask) -> tuple[dict[str, Any], DropResult | None]:
         result = run_drop(task.scenario, task.kind, model=model,  # type: ignore[arg-type]
                           envelope=envelope, plant=plant, faults=task.faults)
         if result.log.end in FAILURE_STATUSES:  # a failed drop, not a miss
-            status, error = result.log.end, result.log.end_reason
+            status, error = str(result.log.end), result.log.end_reason  # the plain value
             metrics = dict(result.metrics)
         else:
             metrics = {**result.metrics, **_ground_offsets(result)}
