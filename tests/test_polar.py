@@ -144,7 +144,7 @@ def test_turn_limits(turns: TurnPerformance) -> None:
     tightest = int(np.argmax(np.abs(turns.turn_rate)))
     assert turns.min_turn_radius() == pytest.approx(
         turns.horizontal_speed[tightest] / turns.max_turn_rate(), rel=1e-12)
-    assert 0.2 < turns.max_turn_rate() < 0.6  # rad/s; 22.5 deg/s at delta_s = 0 (docs/model.md)
+    assert 0.2 < turns.max_turn_rate() < 0.6  # rad/s; 22.3 deg/s at delta_s = 0 (docs/model.md)
 
 
 def test_turns_without_zero_and_one_sided(rigid6: ParafoilModel) -> None:
