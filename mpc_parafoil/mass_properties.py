@@ -46,7 +46,6 @@ __all__ = [
     "arc_inertia",
     "box_inertia",
     "canopy_inertia_floor",
-    "composite",
     "enclosed_air_matrix",
     "fan_inertia",
     "parallel_axis",
@@ -262,12 +261,6 @@ def enclosed_air_matrix(
     out[:3, :3] = m * np.eye(3)
     out[3:, 3:] = J
     return out
-
-
-def composite(components: MassComponents) -> tuple[float, np.ndarray]:
-    """``(mass kg, inertia about G kg m^2)`` of consistent components (centre checked)."""
-    components.check_centre()
-    return components.mass, components.inertia()
 
 
 def canopy_inertia_floor(total_mass: float, canopy_mass: float, canopy_position: Vector3,
