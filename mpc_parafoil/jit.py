@@ -14,6 +14,8 @@ function.
 calls the generated C entry point through :mod:`ctypes` on numpy buffers in place: no conversion
 to and from ``casadi.DM``, no copies, and the GIL released during the call. The simulator uses it
 on its hot paths; its numbers are those of ``compiled(f)``, bit for bit (same library).
+``compiled_native(f)`` returns both from one build (the native one ``None`` when ctypes cannot
+call it).
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ __all__ = [
     "NativeFunction",
     "cache_dir",
     "compiled",
+    "compiled_native",
     "find_compiler",
     "library",
     "native",
@@ -208,6 +211,23 @@ def native(f: ca.Function, flags: tuple[str, ...] = ("-O2",), *,
         an unexpected integer or real type).
     """
     return NativeFunction(f, library(f, flags, what=what))
+
+
+def compiled_native(f: ca.Function) -> tuple[ca.Function, NativeFunction | None]:
+    """Compile ``f`` once (``-O2``) as a CasADi Function and, when ctypes can call the library, as
+    a :class:`NativeFunction` (else ``None``): the two share one library, so the same numbers.
+
+    Raises
+    ------
+    CompileError
+        If no compiler is found or compilation fails.
+    """
+    lib = library(f)
+    try:
+        nat = NativeFunction(f, lib)
+    except CompileError:
+        return ca.external(f.name(), str(lib)), None
+    return nat.function, nat
 
 
 class _Workspace:

@@ -20,43 +20,51 @@ With ``compile=True`` the compiled step, chunk and air-data functions are called
 :class:`~mpc_parafoil.jit.NativeFunction` directly on preallocated numpy buffers (no conversion
 to ``casadi.DM``); the numbers are those of the same compiled library called through CasADi.
 
-Health checks (:meth:`Simulator.health`, ``docs/robustness.md``): every new sample is checked,
-and the first one that fails ends the run with its status, the trajectory stopping at the sample
-before it (the last good state):
+Health checks (:meth:`Simulator.health`, :mod:`mpc_parafoil.health`, ``docs/robustness.md``):
+every new sample is checked for divergence, the pitch singularity and the stall (by default
+below :data:`STALL_FRACTION` times the airspeed of the trimmed straight glide at full symmetric
+brake, :func:`default_stall_airspeed`), and the first one that fails ends the run with its
+status, the trajectory stopping at the sample before it (the last good state). The initial state
+must pass them (else :class:`~mpc_parafoil.errors.SimulationError`).
 
-* ``diverged``: a non-finite state, a body velocity above :data:`DIVERGENCE_SPEED` or a body
-  rate above :data:`DIVERGENCE_RATE`;
-* ``pitch_singularity``: an Euler pitch angle (:data:`PITCH_STATES`) within
-  :data:`PITCH_MARGIN_DEG` of +-90 deg, where the 3-2-1 Euler rates are singular;
-* ``stall``: the canopy airspeed (``model.air_data``, in the held wind) below the stall
-  threshold, by default :data:`STALL_FRACTION` times the airspeed of the trimmed straight glide
-  at full symmetric brake (:func:`default_stall_airspeed`).
-
-The initial state must pass them (else :class:`~mpc_parafoil.errors.SimulationError`).
-:func:`simulate_batch` returns raw rectangular histories and checks nothing.
+The module hands on the names of its parts: :class:`ControlSchedule`
+(:mod:`mpc_parafoil.schedule`), :class:`Health` and the limits (:mod:`mpc_parafoil.health`),
+:func:`release_state` (:mod:`mpc_parafoil.release`) and :func:`simulate_batch`
+(:mod:`mpc_parafoil.batch`, raw rectangular histories that check nothing).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil.batch import MAX_STEPS, simulate_batch
 from mpc_parafoil.errors import SimulationError
-from mpc_parafoil.frames import dcm_body_from_ned
+from mpc_parafoil.health import (
+    DIVERGENCE_RATE,
+    DIVERGENCE_SPEED,
+    PITCH_MARGIN_DEG,
+    PITCH_STATES,
+    Health,
+    HealthChecks,
+)
 from mpc_parafoil.integrators import reference_integrator, rk4_step, rk4_steps
-from mpc_parafoil.jit import CompileError, NativeFunction, library
+from mpc_parafoil.jit import CompileError, NativeFunction, compiled_native
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.performance import STALL_FRACTION, performance
+from mpc_parafoil.release import release_state
+from mpc_parafoil.schedule import ControlSchedule, ControlsLike, control_function
 from mpc_parafoil.trajectory import Trajectory
 from mpc_parafoil.wind import wind_source
 
 __all__ = [
+    "DIVERGENCE_RATE",
+    "DIVERGENCE_SPEED",
+    "MAX_STEPS",
     "PITCH_MARGIN_DEG",
     "PITCH_STATES",
     "STALL_FRACTION",
@@ -71,38 +79,12 @@ __all__ = [
 ]
 
 Array = npt.NDArray[np.float64]
-ControlsLike = Any  # (2,) | ControlSchedule | Callable[[float, Array], ArrayLike]
 WindLike = Any  # None | (3,) | Callable[[float, Array], ArrayLike] | object with .at(t, pos)
 Method = Literal["rk4", "cvodes"]
 
-MAX_STEPS = 10_000_000
-DIVERGENCE_SPEED = 300.0  # m/s, any body velocity component: no parafoil flies this fast
-DIVERGENCE_RATE = 100.0  # rad/s, any body rate: a numerical blow-up, not a flight
-PITCH_MARGIN_DEG = 1.0
-"""deg: a pitch angle with ``|theta| >= 90 - PITCH_MARGIN_DEG`` ends the run
-(``pitch_singularity``); there ``1 / cos(theta)`` in the Euler rates exceeds 57."""
-PITCH_STATES: tuple[str, ...] = ("theta", "theta_p")
-"""The 3-2-1 Euler pitch angles among the formulations' states (``ninedof``: canopy and
-payload)."""
 MIN_AIRSPEED = 0.1  # m/s: below this the air-data angles are undefined
 AIR_BLOCK = 1000  # samples per native call of the compiled air-data map
 _F64 = 8  # bytes per float64
-
-
-def _compile(f: ca.Function) -> tuple[ca.Function, NativeFunction | None]:
-    """Compiled ``f`` as a CasADi Function and, when ctypes can call it, as a NativeFunction.
-
-    Raises
-    ------
-    CompileError
-        If there is no compiler or compilation fails.
-    """
-    lib = library(f)
-    try:
-        nat = NativeFunction(f, lib)
-    except CompileError:
-        return ca.external(f.name(), str(lib)), None
-    return nat.function, nat
 
 
 def default_stall_airspeed(model: ParafoilModel) -> float:
@@ -127,120 +109,6 @@ def default_stall_airspeed(model: ParafoilModel) -> float:
     return performance(model).stall_airspeed
 
 
-@dataclass(frozen=True)
-class Health:
-    """The outcome of the health checks of one state (:meth:`Simulator.health`).
-
-    Attributes
-    ----------
-    status : str
-        ``"ok"``, or the run-ending status: ``"diverged"``, ``"pitch_singularity"`` or
-        ``"stall"`` (checked in that order).
-    reason : str
-        What failed, with the numbers (empty when ``ok``).
-    """
-
-    status: str = "ok"
-    reason: str = ""
-
-    @property
-    def ok(self) -> bool:
-        """Whether every check passed."""
-        return self.status == "ok"
-
-
-@dataclass(frozen=True)
-class ControlSchedule:
-    """Piecewise-constant inputs: ``values[i]`` applies from ``times[i]`` until ``times[i+1]``.
-
-    Attributes
-    ----------
-    times : (K,) array
-        Strictly increasing switch times, s; ``times[0]`` must be 0.
-    values : (K, 2) array
-        ``[delta_s, delta_a]`` from each switch time on.
-    """
-
-    times: Array
-    values: Array
-
-    def __post_init__(self) -> None:
-        t = np.asarray(self.times, dtype=float).ravel()
-        v = np.asarray(self.values, dtype=float).reshape(-1, 2) if np.size(self.values) else None
-        if t.size == 0 or v is None or v.shape[0] != t.size:
-            raise SimulationError(
-                f"ControlSchedule: expected K times and K x 2 values, got {t.size} times and "
-                f"values of shape {np.shape(self.values)}"
-            )
-        if t[0] != 0.0 or np.any(np.diff(t) <= 0.0):
-            raise SimulationError(
-                f"ControlSchedule.times: expected strictly increasing from 0 s, got {t.tolist()}"
-            )
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
-            raise SimulationError("ControlSchedule: expected finite times and values")
-        object.__setattr__(self, "times", t)
-        object.__setattr__(self, "values", v)
-
-    @classmethod
-    def steps(cls, *segments: tuple[float, float, float]) -> ControlSchedule:
-        """Build from ``(t_start, delta_s, delta_a)`` triples (zero input before the first)."""
-        times = [0.0]
-        values = [[0.0, 0.0]]
-        for t0, ds, da in sorted(segments):
-            if t0 == 0.0:
-                values[0] = [ds, da]
-            else:
-                times.append(float(t0))
-                values.append([ds, da])
-        return cls(np.array(times), np.array(values))
-
-    def __call__(self, t: float | Array) -> Array:
-        idx = np.searchsorted(self.times, np.asarray(t, dtype=float) + 1e-12, side="right") - 1
-        return self.values[np.clip(idx, 0, len(self.times) - 1)]
-
-
-def release_state(
-    altitude: float = 200.0,
-    u: float = 7.0,
-    w: float = 2.0,
-    heading_deg: float = 0.0,
-    wind: WindLike = None,
-) -> Array:
-    """The seed's release state (App. A: ``U = 7, W = 2`` m/s, level, no rates) at an altitude.
-
-    The release velocity is relative to the air: an aircraft drops the vehicle moving with the
-    air mass, so in a wind the inertial body velocity is ``[u, 0, w] + C_bi wind``.
-
-    Parameters
-    ----------
-    altitude : float
-        Release altitude, m (up).
-    u, w : float
-        Body x and z velocity relative to the air, m/s.
-    heading_deg : float
-        Yaw angle, deg (0 = north, positive clockwise from above).
-    wind : optional
-        The wind at release: a NEU vector (m/s), a callable ``w(t, position)`` or an object
-        with ``at(t, position)`` (evaluated at t = 0); ``None`` for still air.
-
-    Returns
-    -------
-    (12,) array
-        The ``rigid6`` state in the order of :data:`~mpc_parafoil.model.STATE_NAMES`. The
-        release state of a ``ninedof`` model (both bodies aligned, C at its place) is
-        ``model.from_rigid6(release_state(...))``, i.e.
-        :func:`~mpc_parafoil.dynamics.ninedof.from_rigid6`; for 12-state models that is the
-        state itself.
-    """
-    x = np.array([0.0, 0.0, altitude, 0.0, 0.0, np.deg2rad(heading_deg), u, 0.0, w, 0, 0, 0])
-    if wind is not None:
-        w_fn, _ = wind_function(wind)
-        w0 = np.asarray(w_fn(0.0, x[:3]), dtype=float).ravel()
-        c_bi = np.asarray(ca.DM(dcm_body_from_ned(0.0, 0.0, x[5])))
-        x[6:9] += c_bi @ np.array([w0[0], w0[1], -w0[2]])
-    return x
-
-
 def wind_function(wind: WindLike) -> tuple[Callable[[float, Array], Array], Array | None]:
     """Any accepted wind form as ``w(t, position) -> (3,)``, plus the vector when constant
     (:func:`~mpc_parafoil.wind.wind_source`, as a pair).
@@ -252,29 +120,6 @@ def wind_function(wind: WindLike) -> tuple[Callable[[float, Array], Array], Arra
     """
     source = wind_source(wind)
     return source.at, source.constant
-
-
-def _control_function(
-    controls: ControlsLike, model: ParafoilModel
-) -> tuple[Callable[[float, Array], Array], ControlSchedule | None]:
-    """Return (callable u(t, x), schedule-or-None for time-only controls)."""
-    if isinstance(controls, ControlSchedule):
-        sched = controls
-    elif callable(controls):
-        return (lambda t, x: np.asarray(controls(t, x), dtype=float).ravel()), None
-    else:
-        u = np.asarray(controls, dtype=float).ravel()
-        if u.size != model.nu:
-            raise SimulationError(f"controls: expected {model.nu} values (delta_s, delta_a), "
-                                  f"got {u.size}")
-        sched = ControlSchedule(np.array([0.0]), u.reshape(1, -1))
-    lo, hi = model.input_lower, model.input_upper
-    if np.any(sched.values < lo - 1e-12) or np.any(sched.values > hi + 1e-12):
-        raise SimulationError(
-            f"controls: expected delta_s in [{lo[0]}, {hi[0]}] and delta_a in [{lo[1]}, {hi[1]}], "
-            f"got {sched.values.tolist()}"
-        )
-    return (lambda t, x: sched(t)), sched
 
 
 class Simulator:
@@ -328,20 +173,13 @@ class Simulator:
         self.method = method
         self.chunk = int(chunk)
         self.compiled_ok = False
-        # divergence is judged on the velocity and rate columns, found by their units
-        self._speed_cols = [i for i, s in enumerate(model.state_units) if s == "m/s"]
-        self._rate_cols = [i for i, s in enumerate(model.state_units) if s == "rad/s"]
-        self._pitch_cols = [model.state_names.index(n) for n in PITCH_STATES
-                            if n in model.state_names]
-        self._pitch_limit = float(np.deg2rad(90.0 - PITCH_MARGIN_DEG))
-        self._limits = [(np.array(cols), limit) for cols, limit in (
-            (self._speed_cols, DIVERGENCE_SPEED), (self._rate_cols, DIVERGENCE_RATE)) if cols]
         if stall_airspeed is None:
-            self.stall_airspeed, self._stall_note = performance(model).stall_reference
+            self.stall_airspeed, note = performance(model).stall_reference
         else:
-            self.stall_airspeed = float(stall_airspeed)
-            self._stall_note = "as given"
+            self.stall_airspeed, note = float(stall_airspeed), "as given"
         self._air = model.air_data
+        self._checks = HealthChecks(model, self.stall_airspeed, note, self._air,
+                                    self._air_history)
         self._air_maps: dict[int, ca.Function] = {}
         self._native_step: NativeFunction | None = None
         self._native_many: NativeFunction | None = None
@@ -352,7 +190,7 @@ class Simulator:
             if compile:
                 try:
                     (step, self._native_step), (many, self._native_many) = (
-                        _compile(step), _compile(many)
+                        compiled_native(step), compiled_native(many)
                     )
                     self.compiled_ok = True
                 except CompileError:
@@ -360,7 +198,7 @@ class Simulator:
                     self._native_step = self._native_many = None
                 if self.compiled_ok:
                     try:
-                        self._native_air = _compile(model.air_data.map(AIR_BLOCK))[1]
+                        self._native_air = compiled_native(model.air_data.map(AIR_BLOCK))[1]
                     except CompileError:
                         self._native_air = None
             self._step: ca.Function = step
@@ -414,7 +252,7 @@ class Simulator:
         if stop_altitude is not None and x0_[2] <= stop_altitude:
             raise SimulationError(f"x0 altitude: expected above the stop altitude "
                                   f"{stop_altitude} m, got {x0_[2]} m")
-        u_fn, sched = _control_function(controls, model)
+        u_fn, sched = control_function(controls, model)
         w_fn, w_const = wind_function(wind)
         w0 = np.asarray(w_fn(0.0, x0_[:3]), dtype=float).ravel()
         if w0.size != 3 or not np.all(np.isfinite(w0)):
@@ -600,14 +438,7 @@ class Simulator:
         x : (nx,) or (M, nx) array
             States of the model; velocity and rate columns are those in m/s and rad/s.
         """
-        block = np.atleast_2d(np.asarray(x, dtype=float))
-        with np.errstate(invalid="ignore", over="ignore"):
-            bad = ~np.all(np.isfinite(block), axis=1)
-            for cols, limit in ((self._speed_cols, DIVERGENCE_SPEED),
-                                (self._rate_cols, DIVERGENCE_RATE)):
-                if cols:
-                    bad |= np.abs(block[:, cols]).max(axis=1) > limit
-        return np.asarray(bad, dtype=bool)
+        return self._checks.diverged(x)
 
     def health(self, x: npt.ArrayLike, wind: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Health:
         """The health checks of one state, in order: divergence (:meth:`diverged`), the pitch
@@ -633,7 +464,7 @@ class Simulator:
         w = np.asarray(wind, dtype=float).ravel()
         if w.size != 3 or not np.all(np.isfinite(w)):
             raise SimulationError(f"wind: expected 3 finite values, m/s, got {w.tolist()}")
-        found = self._unhealthy(block, w)
+        found = self._checks.first_failure(block, w)
         return Health() if found is None else Health(found[1], found[2])
 
     def check_initial(self, x0: npt.ArrayLike, wind: npt.ArrayLike = (0.0, 0.0, 0.0)) -> None:
@@ -662,65 +493,11 @@ class Simulator:
             raise SimulationError(f"x0: expected a state that passes the health checks, got "
                                   f"{h.status}: {h.reason}")
 
-    def _unhealthy(self, block: Array, wind: Array) -> tuple[int, str, str] | None:
-        """The first row of ``block`` (M, nx) failing a health check, in the held wind (3,):
-        ``(row, status, reason)``, or None."""
-        if len(block) == 1 and self._row_ok(block[0], wind):
-            return None
-        with np.errstate(invalid="ignore", over="ignore"):
-            bad = self.diverged(block)
-            pitch = np.zeros(len(block), dtype=bool)
-            if self._pitch_cols:
-                pitch = np.abs(block[:, self._pitch_cols]).max(axis=1) >= self._pitch_limit
-            stall = np.zeros(len(block), dtype=bool)
-            if self.stall_airspeed > 0.0:
-                if len(block) == 1:  # one call of the Function, not of a map
-                    airspeed = np.array([float(self._air(block[0], wind)[0])])
-                else:
-                    winds = np.broadcast_to(wind, (len(block), 3))
-                    airspeed = self._air_history(block, winds)[:, 0]
-                stall = airspeed < self.stall_airspeed
-            hits = np.flatnonzero(bad | pitch | stall)
-            if hits.size == 0:
-                return None
-            i = int(hits[0])
-            x = block[i]
-            names = self.model.state_names
-            if bad[i]:
-                if not np.all(np.isfinite(x)):
-                    cols = [names[j] for j in np.flatnonzero(~np.isfinite(x))]
-                    return i, "diverged", f"non-finite state ({', '.join(cols)})"
-                over = [(abs(x[c]) / limit, c, limit, unit) for cols, limit, unit in (
-                    (self._speed_cols, DIVERGENCE_SPEED, "m/s"),
-                    (self._rate_cols, DIVERGENCE_RATE, "rad/s")) for c in cols]
-                _, j, limit, unit = max(over)  # the column furthest beyond its limit
-                return i, "diverged", (f"|{names[j]}| = {abs(x[j]):.4g} {unit} above "
-                                       f"{limit:g} {unit}")
-            if pitch[i]:
-                j = max(self._pitch_cols, key=lambda c: abs(x[c]))
-                return i, "pitch_singularity", (
-                    f"|{names[j]}| = {np.rad2deg(abs(x[j])):.3f} deg, within "
-                    f"{PITCH_MARGIN_DEG:g} deg of the Euler-angle singularity at 90 deg")
-            return i, "stall", (f"canopy airspeed {airspeed[i]:.3f} m/s below the stall "
-                                f"threshold {self.stall_airspeed:.3f} m/s ({self._stall_note})")
-
-    def _row_ok(self, x: Array, wind: Array) -> bool:
-        """The checks of :meth:`_unhealthy` for one finite-or-not state, fast when it passes."""
-        a = np.abs(x)
-        if not np.isfinite(a).all():
-            return False
-        for idx, limit in self._limits:
-            if a[idx].max() > limit:
-                return False
-        if self._pitch_cols and a[self._pitch_cols].max() >= self._pitch_limit:
-            return False
-        return self.stall_airspeed <= 0.0 or float(self._air(x, wind)[0]) >= self.stall_airspeed
-
     def _first_event(
         self, X: Array, wind: Array, new: range, stop_altitude: float | None
     ) -> tuple[int, str, str] | None:
         block = X[new.start : new.stop]
-        found = self._unhealthy(block, wind)
+        found = self._checks.first_failure(block, wind)
         n_ok = len(block) if found is None else found[0]
         below = (
             np.flatnonzero(block[:n_ok, 2] <= stop_altitude)
@@ -820,113 +597,3 @@ def _compiled_simulator(model: ParafoilModel, dt: float, method: Method,
             _SIMULATORS.pop(next(iter(_SIMULATORS)))
         _SIMULATORS[key] = sim
     return sim
-
-
-def simulate_batch(
-    model: ParafoilModel,
-    x0: npt.ArrayLike,
-    controls: npt.ArrayLike = (0.0, 0.0),
-    wind: npt.ArrayLike = (0.0, 0.0, 0.0),
-    t_final: float = 60.0,
-    dt: float = 0.01,
-    *,
-    compile: bool = False,
-    threads: int = 1,
-) -> Array:
-    """Simulate a batch of flights with constant inputs through ``Function.map``.
-
-    With ``compile=True`` the compiled ``N``-step function is called once per flight, in place
-    on the output array, with the flights split over ``threads`` worker threads (the native call
-    releases the GIL); the numbers are those of the mapped Function.
-
-    Parameters
-    ----------
-    model : ParafoilModel
-        The plant.
-    x0 : (B, nx) or (nx,) array
-        Initial states.
-    controls : (B, 2) or (2,) array
-        Constant inputs per flight.
-    wind : (B, 3) or (3,) array
-        Constant wind per flight, north-east-up, m/s.
-    t_final : float
-        Duration, s (``N = ceil(t_final / dt)`` steps).
-    dt : float
-        Step, s.
-    compile : bool
-        Compile to native code (falls back to CasADi's VM without a compiler).
-    threads : int
-        Worker threads (``1`` = serial).
-
-    Returns
-    -------
-    (B, N + 1, nx) array
-        State histories on the common grid ``dt * arange(N + 1)``; no ground stop (the batch is
-        rectangular; truncate with the altitude column).
-    """
-    X0 = np.atleast_2d(np.asarray(x0, dtype=float))
-    if X0.ndim != 2 or X0.shape[1] != model.nx:
-        raise SimulationError(f"x0: expected shape (B, {model.nx}), got {X0.shape}")
-    B = X0.shape[0]
-    per_flight = []
-    for name, arr, k in (("controls", controls, model.nu), ("wind", wind, 3)):
-        a = np.atleast_2d(np.asarray(arr, dtype=float))
-        if a.ndim != 2 or a.shape[1] != k or a.shape[0] not in (1, B):
-            raise SimulationError(f"{name}: expected shape ({k},) or ({B}, {k}), got {a.shape}")
-        per_flight.append(np.broadcast_to(a, (B, k)))
-    Uc, Wc = per_flight
-    for name, arr in (("x0", X0), ("controls", Uc), ("wind", Wc)):
-        if not np.all(np.isfinite(arr)):
-            raise SimulationError(f"{name}: expected finite values")
-    n = int(np.ceil(t_final / dt - 1e-9))
-    if n < 1 or n > MAX_STEPS:
-        raise SimulationError(f"t_final / dt: expected 1 to {MAX_STEPS} steps, got {n}")
-    many = rk4_steps(rk4_step(model), n)
-    if compile:
-        try:
-            many_c, nat = _compile(many)
-        except CompileError:
-            nat = None
-        else:
-            if nat is not None:
-                return _batch_native(nat, X0, Uc, Wc, n, dt, threads)
-            many = many_c
-    batch = many.map(B, "thread", threads) if threads > 1 else many.map(B)
-    xs = np.asarray(batch(X0.T, np.repeat(Uc.T, n, axis=1), np.repeat(Wc.T, n, axis=1), dt))
-    out = np.empty((B, n + 1, model.nx))
-    out[:, 0] = X0
-    out[:, 1:] = xs.reshape(model.nx, B, n).transpose(1, 2, 0)
-    return out
-
-
-def _batch_native(
-    nat: NativeFunction, X0: Array, Uc: Array, Wc: Array, n: int, dt: float, threads: int
-) -> Array:
-    """:func:`simulate_batch` on the compiled ``n``-step chunk: one in-place call per flight.
-
-    Flights are split into ``threads`` contiguous groups run on worker threads; the native call
-    releases the GIL, so they run in parallel.
-    """
-    B, nx = X0.shape
-    out = np.empty((B, n + 1, nx))
-    out[:, 0] = X0
-    x0s = np.ascontiguousarray(X0, dtype=float)
-    dts = np.full(n, float(dt))
-
-    def flights(idx: range) -> None:
-        ub, wb = np.empty((n, Uc.shape[1])), np.empty((n, 3))
-        for b in idx:
-            ub[:] = Uc[b]
-            wb[:] = Wc[b]
-            nat([x0s[b], ub, wb, dts], [out[b, 1:]])
-
-    t = max(int(threads), 1)
-    groups = [g for g in (range(B * i // t, B * (i + 1) // t) for i in range(t)) if len(g)]
-    if len(groups) <= 1:
-        for g in groups:
-            flights(g)
-        return out
-    with ThreadPoolExecutor(max_workers=len(groups)) as pool:
-        for fut in [pool.submit(flights, g) for g in groups]:
-            fut.result()
-    return out

@@ -112,8 +112,7 @@ def test_one_shot_simulate_reuses_its_compiled_simulator(monkeypatch: pytest.Mon
         calls.append(args)
         return original(*args, **kwargs)  # type: ignore[arg-type]
 
-    simulate_module = sys.modules["mpc_parafoil.simulate"]
-    monkeypatch.setattr(simulate_module, "library", counting)
+    monkeypatch.setattr(jit, "library", counting)  # the simulator compiles through jit
     second = simulate(model, release_state(50.0), (0.1, 0.2), t_final=1.0, compile=True)
     assert calls == []
     assert (second.x == first.x).all()  # same compiled code, same bits
