@@ -19,7 +19,8 @@ from mpc_parafoil.flight import FlightLog
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import GroundTarget, WindowTarget
 from mpc_parafoil.plots import PlotError
-from mpc_parafoil.plots.flight import DROP_FIGURE_NAMES, _Frame, plot_drop
+from mpc_parafoil.plots.drop_scene import Frame
+from mpc_parafoil.plots.flight import DROP_FIGURE_NAMES, plot_drop
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 WINDOW = WindowTarget(centre=np.array([0.0, 0.0, 10.0]), normal_deg=180.0)
@@ -125,7 +126,7 @@ def test_window_offsets_match_the_planner(lateral: float, vertical: float,
     points = np.column_stack([ne, log.x[:, 2]])
     expected = target.crossing(points)
     assert expected is not None
-    offsets, crossed, _ = _Frame(target).crossing(points)
+    offsets, crossed, _ = Frame(target).crossing(points)
     assert crossed
     assert_allclose(offsets[1:], [expected.lateral, expected.vertical], atol=1e-9,
                     err_msg="window offsets differ from WindowTarget.crossing")
@@ -172,10 +173,11 @@ def test_plot_drop_rejects_file_as_folder(tmp_path: Path) -> None:
 def test_solver_figure_marks_failures_not_inexact_rti_steps() -> None:
     """``drop_solver``: a ``max_iter`` step is marked, a ``solved_inaccurate`` one (the rule of
     a real-time iteration) is not; the legend counts the steps per status."""
-    from mpc_parafoil.plots.flight import _drop_solver, _Scene
+    from mpc_parafoil.plots.drop_histories import drop_solver
+    from mpc_parafoil.plots.drop_scene import Scene
 
     log = synthetic_log(troubled=True)  # step 7 max_iter (with a fallback), 12 inaccurate
-    fig = _drop_solver(_Scene({"nmpc": log}, WINDOW, PATH))
+    fig = drop_solver(Scene({"nmpc": log}, WINDOW, PATH))
     tax = fig.axes[0]
     diamonds = [ln for ln in tax.get_lines() if ln.get_marker() == "D"]
     assert len(diamonds) == 1
@@ -190,11 +192,12 @@ def test_solver_figure_marks_failures_not_inexact_rti_steps() -> None:
 def test_facade_view_keeps_coinciding_crossings_visible() -> None:
     """Three crossings a centimetre apart: concentric markers of decreasing size, and their
     values in one legend instead of labels printed over each other."""
-    from mpc_parafoil.plots.flight import _drop_top, _Scene
+    from mpc_parafoil.plots.drop_maps import drop_top
+    from mpc_parafoil.plots.drop_scene import Scene
 
     logs = {name: synthetic_log(0.01 * k, -0.01 * k, seed=k)
             for k, name in enumerate(("lmpc", "pp", "nmpc"))}
-    fig = _drop_top(_Scene(logs, WINDOW, PATH))
+    fig = drop_top(Scene(logs, WINDOW, PATH))
     front = next(ax for ax in fig.axes if ax.get_title().startswith("facade plane"))
     sizes = [ln.get_markersize() for ln in front.get_lines()
              if ln.get_marker() == "o" and len(ln.get_xdata()) == 1]
