@@ -1,5 +1,6 @@
-"""Every figure, headless (Agg): open-loop runs, polars and plans (:mod:`.open_loop`), guided
-drops (:mod:`.flight`), with the helpers they share (:mod:`.common`).
+"""Every figure, headless (Agg): open-loop runs (:mod:`.open_loop`), polars (:mod:`.polar`),
+plans (:mod:`.plan`), guided drops (:mod:`.flight`), with the helpers they share
+(:mod:`.common`).
 
 The names are imported on first use, so that importing the package costs no Matplotlib.
 """
@@ -10,8 +11,9 @@ from mpc_parafoil._lazy import exports
 
 _HOMES = {
     **{n: "mpc_parafoil.plots.open_loop" for n in (
-        "FIGURE_NAMES", "PLAN_FIGURE_NAMES", "POLAR_FIGURE_NAMES", "plot_comparison",
-        "plot_plan", "plot_polar", "plot_trajectory", "plot_wind")},
+        "FIGURE_NAMES", "plot_comparison", "plot_trajectory", "plot_wind")},
+    **{n: "mpc_parafoil.plots.polar" for n in ("POLAR_FIGURE_NAMES", "plot_polar")},
+    **{n: "mpc_parafoil.plots.plan" for n in ("PLAN_FIGURE_NAMES", "plot_plan")},
     **{n: "mpc_parafoil.plots.flight" for n in ("DROP_FIGURE_NAMES", "ZOOM_M", "plot_drop")},
     "PlotError": "mpc_parafoil.plots.common",
 }
