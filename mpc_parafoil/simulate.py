@@ -29,8 +29,9 @@ must pass them (else :class:`~mpc_parafoil.errors.SimulationError`).
 
 The module hands on the names of its parts: :class:`ControlSchedule`
 (:mod:`mpc_parafoil.schedule`), :class:`Health` and the limits (:mod:`mpc_parafoil.health`),
-:func:`release_state` (:mod:`mpc_parafoil.release`) and :func:`simulate_batch`
-(:mod:`mpc_parafoil.batch`, raw rectangular histories that check nothing).
+:func:`release_state` (:mod:`mpc_parafoil.release`), :func:`simulate_batch`
+(:mod:`mpc_parafoil.batch`, raw rectangular histories that check nothing) and
+:func:`wind_function` (:mod:`mpc_parafoil.wind`).
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ from mpc_parafoil.performance import STALL_FRACTION, performance
 from mpc_parafoil.release import release_state
 from mpc_parafoil.schedule import ControlSchedule, ControlsLike, control_function
 from mpc_parafoil.trajectory import Trajectory
-from mpc_parafoil.wind import wind_source
+from mpc_parafoil.wind import wind_function
 
 __all__ = [
     "DIVERGENCE_RATE",
@@ -107,19 +108,6 @@ def default_stall_airspeed(model: ParafoilModel) -> float:
         Canopy airspeed, m/s.
     """
     return performance(model).stall_airspeed
-
-
-def wind_function(wind: WindLike) -> tuple[Callable[[float, Array], Array], Array | None]:
-    """Any accepted wind form as ``w(t, position) -> (3,)``, plus the vector when constant
-    (:func:`~mpc_parafoil.wind.wind_source`, as a pair).
-
-    Parameters
-    ----------
-    wind : None, (3,) array, callable or object with ``at(t, position)``
-        North-east-up wind, m/s.
-    """
-    source = wind_source(wind)
-    return source.at, source.constant
 
 
 class Simulator:
@@ -173,6 +161,9 @@ class Simulator:
         self.method = method
         self.chunk = int(chunk)
         self.compiled_ok = False
+        # the position (NEU, m) and the altitude among the states, by name
+        self._up = model.state_index("pU")
+        self._position = slice(model.state_index("pN"), self._up + 1)
         if stall_airspeed is None:
             self.stall_airspeed, note = performance(model).stall_reference
         else:
@@ -249,12 +240,12 @@ class Simulator:
             raise SimulationError(
                 f"t_final / dt: expected at most {MAX_STEPS} steps, got {n_steps}"
             )
-        if stop_altitude is not None and x0_[2] <= stop_altitude:
+        if stop_altitude is not None and x0_[self._up] <= stop_altitude:
             raise SimulationError(f"x0 altitude: expected above the stop altitude "
-                                  f"{stop_altitude} m, got {x0_[2]} m")
+                                  f"{stop_altitude} m, got {x0_[self._up]} m")
         u_fn, sched = control_function(controls, model)
         w_fn, w_const = wind_function(wind)
-        w0 = np.asarray(w_fn(0.0, x0_[:3]), dtype=float).ravel()
+        w0 = np.asarray(w_fn(0.0, x0_[self._position]), dtype=float).ravel()
         if w0.size != 3 or not np.all(np.isfinite(w0)):
             raise SimulationError(f"wind at t=0.000 s: expected 3 finite values, got "
                                   f"{w0.tolist()}")
@@ -366,7 +357,7 @@ class Simulator:
 
         The compiled step is called in place on the rows of ``X``, ``U`` and ``W``.
         """
-        model = self.model
+        model, pos = self.model, self._position
         nat = self._native_step
         if nat is not None:
             dt1 = np.array([self.dt])
@@ -374,7 +365,7 @@ class Simulator:
             sx, su, sw = model.nx * _F64, model.nu * _F64, 3 * _F64
 
         def wind_at(j: int) -> Array:
-            w_j = np.ravel(w_fn(float(times[j]), X[j, 0:3]))
+            w_j = np.ravel(w_fn(float(times[j]), X[j, pos]))
             if w_j.size != 3 or not np.all(np.isfinite(w_j)):
                 raise SimulationError(f"wind at t={times[j]:.3f} s: expected 3 finite "
                                       f"values, got {w_j.tolist()}")
@@ -396,7 +387,7 @@ class Simulator:
             else:
                 X[k + 1] = self._one(X[k], u_k, w_k)
             # no wind lookup at a non-finite position: the sample is diverged whatever the wind
-            W[k + 1] = wind_at(k + 1) if np.all(np.isfinite(X[k + 1, 0:3])) else w_k
+            W[k + 1] = wind_at(k + 1) if np.all(np.isfinite(X[k + 1, pos])) else w_k
             end = self._first_event(X, W[k + 1], range(k + 1, k + 2), stop_altitude)
             if end is not None:
                 return end
@@ -500,7 +491,7 @@ class Simulator:
         found = self._checks.first_failure(block, wind)
         n_ok = len(block) if found is None else found[0]
         below = (
-            np.flatnonzero(block[:n_ok, 2] <= stop_altitude)
+            np.flatnonzero(block[:n_ok, self._up] <= stop_altitude)
             if stop_altitude is not None
             else np.zeros(0, dtype=int)
         )
@@ -510,12 +501,11 @@ class Simulator:
             return None
         return new.start + found[0], found[1], found[2]
 
-    @staticmethod
     def _interpolate(
-        X: Array, times: Array, k: int, stop_altitude: float | None
+        self, X: Array, times: Array, k: int, stop_altitude: float | None
     ) -> tuple[Array, float]:
         h = 0.0 if stop_altitude is None else stop_altitude
-        z0, z1 = X[k - 1, 2], X[k, 2]
+        z0, z1 = X[k - 1, self._up], X[k, self._up]
         s = 1.0 if z0 == z1 else (z0 - h) / (z0 - z1)
         return X[k - 1] + s * (X[k] - X[k - 1]), float(times[k - 1] + s * (times[k] - times[k - 1]))
 

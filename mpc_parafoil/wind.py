@@ -60,6 +60,7 @@ __all__ = [
     "dryden_parameters",
     "gusts",
     "wind_from_spec",
+    "wind_function",
     "wind_source",
 ]
 
@@ -417,3 +418,16 @@ def wind_source(wind: Any) -> WindSource:
         raise SimulationError(f"wind: expected 3 finite north-east-up components in m/s, "
                               f"got {np.asarray(wind).tolist()}")
     return WindSource(lambda t, pos: const, const)
+
+
+def wind_function(wind: Any) -> tuple[Callable[[float, Array], Array], Array | None]:
+    """Any accepted wind form as ``w(t, position) -> (3,)``, plus the vector when constant
+    (:func:`wind_source`, as a pair).
+
+    Parameters
+    ----------
+    wind : None, (3,) array, callable or object with ``at(t, position)``
+        North-east-up wind, m/s.
+    """
+    source = wind_source(wind)
+    return source.at, source.constant
