@@ -18,9 +18,9 @@ the shared status map does) and the ``lmpc_light_realistic`` drop (the EKF's pre
 chained sub-step Jacobians, merged from the branch that made it: equal to rounding, so the
 estimated drop moves in the last bits). The two NMPC manifests (``library.json``) were
 re-recorded when the settings gained the implicit integrator's fields (``integrator``,
-``integrator_steps``, ``newton_iterations``), which the manifest lists; their C is unchanged. The four drops were
-re-recorded when the air-relative planner replaced the earlier one (their plans changed on
-purpose; the libraries and the controller steps did not move).
+``integrator_steps``, ``newton_iterations``), which the manifest lists; their C is unchanged.
+The four drops were re-recorded when the air-relative planner replaced the earlier one (their
+plans changed on purpose; the libraries and the controller steps did not move).
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 
