@@ -421,14 +421,8 @@ class Simulator:
         return np.ascontiguousarray(out[:, :n].T)
 
     def diverged(self, x: npt.ArrayLike) -> npt.NDArray[np.bool_]:
-        """Divergence flags, one per row: a non-finite state, a velocity state above
-        ``DIVERGENCE_SPEED`` (m/s) or a rate above ``DIVERGENCE_RATE`` (rad/s).
-
-        Parameters
-        ----------
-        x : (nx,) or (M, nx) array
-            States of the model; velocity and rate columns are those in m/s and rad/s.
-        """
+        """Divergence flags of states ``x`` (nx,) or (M, nx), one per row
+        (:meth:`~mpc_parafoil.health.HealthChecks.diverged`)."""
         return self._checks.diverged(x)
 
     def health(self, x: npt.ArrayLike, wind: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Health:

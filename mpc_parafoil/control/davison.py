@@ -51,17 +51,8 @@ PATTERN_SPREAD = 1.25
 
 
 def augment(A: Array, B: Array, C: Array) -> tuple[Array, Array]:
-    """Davison's augmented pair ``([[A, 0], [C, 0]], [[B], [0]])``.
-
-    Parameters
-    ----------
-    A : (n, n) array
-        State matrix, 1/s.
-    B : (n, m) array
-        Input matrix.
-    C : (p, n) array
-        Output matrix.
-    """
+    """Davison's augmented pair ``([[A, 0], [C, 0]], [[B], [0]])`` of ``A`` (n, n), ``B``
+    (n, m) and ``C`` (p, n), as in :func:`davison_gains`."""
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     return (np.block([[A, np.zeros((n, p))], [C, np.zeros((p, p))]]),
             np.vstack([B, np.zeros((p, m))]))

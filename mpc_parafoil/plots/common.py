@@ -1,6 +1,6 @@
 """What every figure module of :mod:`mpc_parafoil.plots` shares: :class:`PlotError`, the
-resolution, a headless figure, the axes style, the output-folder check and PNG writing with
-the figure's description in its metadata.
+resolution, a headless figure, the axes style (and its log scale with plain numbers), the
+output-folder check and PNG writing with the figure's description in its metadata.
 """
 
 from __future__ import annotations
@@ -11,10 +11,11 @@ from pathlib import Path
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
 from mpc_parafoil.errors import MpcParafoilError
 
-__all__ = ["DPI", "PlotError", "check_folder", "new_figure", "save_png", "style"]
+__all__ = ["DPI", "PlotError", "check_folder", "log_scale", "new_figure", "save_png", "style"]
 
 DPI = 120
 """Resolution of every written figure, dots per inch."""
@@ -56,3 +57,11 @@ def save_png(fig: Figure, path: Path, description: dict[str, object]) -> Path:
     fig.savefig(path, dpi=DPI, metadata={"Description": json.dumps(description, default=str),
                                          "Software": "mpc_parafoil"})
     return path
+
+
+def log_scale(ax: Axes) -> None:
+    """A logarithmic y axis labelled with plain numbers at 1, 2 and 5 times powers of ten."""
+    ax.set_yscale("log")
+    ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_minor_formatter(NullFormatter())

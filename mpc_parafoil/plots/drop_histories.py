@@ -12,9 +12,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from mpc_parafoil.plots.common import new_figure, style
+from mpc_parafoil.plots.common import log_scale, new_figure, style
 from mpc_parafoil.plots.drop_scene import DEG, YAW, Scene, finish, legend_handles, thin
 
 __all__ = ["drop_controls", "drop_heading", "drop_solver", "drop_wind"]
@@ -168,10 +167,7 @@ def drop_solver(scene: Scene) -> Figure:
         elif statuses:
             text += f"\n    {_status_note(statuses)}"
         handles.append(Line2D([], [], color=c, lw=2.0, label=text))
-    tax.set_yscale("log")
-    tax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-    tax.yaxis.set_major_formatter(ScalarFormatter())
-    tax.yaxis.set_minor_formatter(NullFormatter())
+    log_scale(tax)
     if marks["fallback"]:
         handles.append(Line2D([], [], ls="", marker="X", color="0.5", mec="k", ms=9,
                               label="fallback applied"))

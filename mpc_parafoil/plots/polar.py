@@ -12,9 +12,15 @@ import numpy.typing as npt
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
-from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from mpc_parafoil.plots.common import PlotError, check_folder, new_figure, save_png, style
+from mpc_parafoil.plots.common import (
+    PlotError,
+    check_folder,
+    log_scale,
+    new_figure,
+    save_png,
+    style,
+)
 from mpc_parafoil.polar import GlidePolar, TurnPerformance
 
 __all__ = ["POLAR_FIGURE_NAMES", "plot_polar"]
@@ -116,10 +122,7 @@ def _panel_grid(
         ax.set_ylabel(ylabel)
         style(ax)
         if k in log_panels:  # plain numbers at 1, 2, 5 times powers of ten
-            ax.set_yscale("log")
-            ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-            ax.yaxis.set_major_formatter(ScalarFormatter())
-            ax.yaxis.set_minor_formatter(NullFormatter())
+            log_scale(ax)
     for ax in axes[2:]:
         ax.set_xlabel(xlabel)
     fig.suptitle(title, fontsize="medium")
