@@ -27,7 +27,7 @@ import numpy.typing as npt
 
 from mpc_parafoil.errors import ModelError
 from mpc_parafoil.model import STATE_NAMES, ParafoilModel
-from mpc_parafoil.trim import TrimPoint
+from mpc_parafoil.trim_point import TrimPoint
 
 __all__ = [
     "BODY_STATES",
@@ -56,6 +56,7 @@ UNITS: dict[str, str] = {
     "r_p": "rad/s",
 }
 WIND_INPUTS: tuple[str, ...] = ("wind_N", "wind_E", "wind_U")
+_NAV, _NB = len(NAV_STATES), len(BODY_STATES)  # the navigation states come first
 
 
 @dataclass(frozen=True)
@@ -221,7 +222,7 @@ def discretize(lin: LinearModel, dt: float) -> LinearModel:
 
 def _body_to_wind(xb: Any) -> Any:
     """``[phi, theta, psi, u, v, w, p, q, r] -> [VT, beta, alpha, phi, theta, psi, Ps, Q, Rs]``."""
-    phi, theta, psi, u, v, w, p, q, r = (xb[i] for i in range(9))
+    phi, theta, psi, u, v, w, p, q, r = (xb[i] for i in range(_NB))
     VT = ca.sqrt(u**2 + v**2 + w**2)
     beta = ca.asin(v / VT)
     alpha = ca.atan2(w, u)
@@ -232,7 +233,7 @@ def _body_to_wind(xb: Any) -> Any:
 
 def _wind_to_body(z: Any) -> Any:
     """Inverse of :func:`_body_to_wind`."""
-    VT, beta, alpha, phi, theta, psi, Ps, Q, Rs = (z[i] for i in range(9))
+    VT, beta, alpha, phi, theta, psi, Ps, Q, Rs = (z[i] for i in range(_NB))
     u = VT * ca.cos(alpha) * ca.cos(beta)
     v = VT * ca.sin(beta)
     w = VT * ca.sin(alpha) * ca.cos(beta)
@@ -254,12 +255,40 @@ def wind_axes_state(x: npt.ArrayLike) -> Array:
     """
     global _TO_WIND
     x_ = np.asarray(x, dtype=float).ravel()
-    if x_.size not in (9, 12) or not np.all(np.isfinite(x_)):
-        raise ModelError(f"x: expected 9 or 12 finite values, got {x_.size}")
+    if x_.size not in (_NB, _NAV + _NB) or not np.all(np.isfinite(x_)):
+        raise ModelError(f"x: expected {_NB} or {_NAV + _NB} finite values, got {x_.size}")
     if _TO_WIND is None:
-        xb = ca.SX.sym("xb", 9)
+        xb = ca.SX.sym("xb", _NB)
         _TO_WIND = ca.Function("body_to_wind", [xb], [_body_to_wind(xb)])
-    return np.asarray(_TO_WIND(x_[-9:]), dtype=float).ravel()
+    return np.asarray(_TO_WIND(x_[-_NB:]), dtype=float).ravel()
+
+
+def _operating_point(model: ParafoilModel, trim: TrimPoint, axes: Axes,
+                     heading: float | None) -> tuple[Array, Array]:
+    """The checked state and input of :func:`linearize`'s operating point, turned to
+    ``heading``."""
+    if trim.formulation != model.formulation or trim.vehicle != model.vehicle.name:
+        raise ModelError(
+            f"trim: expected a trim of {model.formulation} on {model.vehicle.name}, got one of "
+            f"{trim.formulation} on {trim.vehicle}"
+        )
+    if axes not in ("body", "wind"):
+        raise ModelError(f"axes: expected 'body' or 'wind', got {axes!r}")
+    if model.state_names[:_NAV] != NAV_STATES:
+        raise ModelError(f"model states: expected {list(NAV_STATES)} first, got "
+                         f"{list(model.state_names[:_NAV])}")
+    if axes == "wind" and model.state_names != STATE_NAMES:
+        raise ModelError(f"axes: expected 'body' for {model.formulation} ({model.nx} states); "
+                         f"'wind' needs the 12 states {list(STATE_NAMES)}")
+    x_op = np.array(trim.x, dtype=float)
+    if x_op.size != model.nx:
+        raise ModelError(f"trim.x: expected {model.nx} values, got {x_op.size}")
+    if heading is not None:
+        if not np.isfinite(heading):
+            raise ModelError(f"heading: expected a finite angle in rad, got {heading}")
+        yaw = [i for i, n in enumerate(model.state_names) if n == "psi" or n.startswith("psi_")]
+        x_op[yaw] += heading - x_op[model.state_index("psi")]
+    return x_op, np.array(trim.u, dtype=float)
 
 
 def linearize(
@@ -297,57 +326,35 @@ def linearize(
         On a trim of another model, unknown axes, ``axes="wind"`` on a model that is not a
         12-state one, or a model whose first states are not ``pN, pE, pU``.
     """
-    if trim.formulation != model.formulation or trim.vehicle != model.vehicle.name:
-        raise ModelError(
-            f"trim: expected a trim of {model.formulation} on {model.vehicle.name}, got one of "
-            f"{trim.formulation} on {trim.vehicle}"
-        )
-    if axes not in ("body", "wind"):
-        raise ModelError(f"axes: expected 'body' or 'wind', got {axes!r}")
-    if model.state_names[:3] != NAV_STATES:
-        raise ModelError(f"model states: expected {list(NAV_STATES)} first, got "
-                         f"{list(model.state_names[:3])}")
-    if axes == "wind" and model.state_names != STATE_NAMES:
-        raise ModelError(f"axes: expected 'body' for {model.formulation} ({model.nx} states); "
-                         f"'wind' needs the 12 states {list(STATE_NAMES)}")
-    x_op = np.array(trim.x, dtype=float)
-    if x_op.size != model.nx:
-        raise ModelError(f"trim.x: expected {model.nx} values, got {x_op.size}")
-    if heading is not None:
-        if not np.isfinite(heading):
-            raise ModelError(f"heading: expected a finite angle in rad, got {heading}")
-        yaw = [i for i, n in enumerate(model.state_names) if n == "psi" or n.startswith("psi_")]
-        x_op[yaw] += heading - x_op[model.state_index("psi")]
-    u_op = np.array(trim.u, dtype=float)
-
-    nav = ca.SX.sym("nav", 3)
+    x_op, u_op = _operating_point(model, trim, axes, heading)
+    nav = ca.SX.sym("nav", _NAV)
     u = ca.SX.sym("u", model.nu)
     wind = ca.SX.sym("wind", 3)
-    z = ca.SX.sym("z", model.nx - 3)
+    z = ca.SX.sym("z", model.nx - _NAV)
     if axes == "body":
         x_full = ca.vertcat(nav, z)
-        dz = model.dynamics(x_full, u, wind)[3:]
-        names = tuple(model.state_names[3:])
-        z_op = x_op[3:]
+        dz = model.dynamics(x_full, u, wind)[_NAV:]
+        names = tuple(model.state_names[_NAV:])
+        z_op = x_op[_NAV:]
     else:
         xb = _wind_to_body(z)
         x_full = ca.vertcat(nav, xb)
-        xb_sym = ca.SX.sym("xb", 9)
+        xb_sym = ca.SX.sym("xb", _NB)
         T_jac = ca.Function("body_to_wind_jac", [xb_sym],
                             [ca.jacobian(_body_to_wind(xb_sym), xb_sym)])
-        dz = T_jac(xb) @ model.dynamics(x_full, u, wind)[3:]
+        dz = T_jac(xb) @ model.dynamics(x_full, u, wind)[_NAV:]
         names = WIND_STATES
         z_op = np.asarray(ca.Function("body_to_wind", [xb_sym], [_body_to_wind(xb_sym)])(
-            x_op[3:])).ravel()
+            x_op[_NAV:])).ravel()
     if keep_navigation:
         states = ca.vertcat(nav, z)
-        rhs = ca.vertcat(model.dynamics(x_full, u, wind)[:3], dz)
+        rhs = ca.vertcat(model.dynamics(x_full, u, wind)[:_NAV], dz)
         names = NAV_STATES + names
-        s_op = np.concatenate([x_op[:3], z_op])
+        s_op = np.concatenate([x_op[:_NAV], z_op])
     else:
         # the dynamics do not depend on position; fix it at the operating point
         states = z
-        rhs = ca.substitute(dz, nav, ca.DM(x_op[:3]))
+        rhs = ca.substitute(dz, nav, ca.DM(x_op[:_NAV]))
         s_op = z_op
     jac = ca.Function(
         "linearization", [states, u, wind],

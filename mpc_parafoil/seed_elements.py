@@ -19,7 +19,7 @@ from mpc_parafoil.apparent_mass import lissaman_brown
 from mpc_parafoil.errors import ModelError
 from mpc_parafoil.linearize import WIND_STATES
 from mpc_parafoil.model import STATE_NAMES
-from mpc_parafoil.trim import TrimPoint
+from mpc_parafoil.trim_point import TrimPoint
 from mpc_parafoil.vehicle import Vehicle
 
 __all__ = [

@@ -59,7 +59,7 @@ from mpc_parafoil.seed_trace import (
     seed6_closed_form,
     trace_seed_elements,
 )
-from mpc_parafoil.trim import TrimPoint
+from mpc_parafoil.trim_point import TrimPoint
 from mpc_parafoil.vehicle import Vehicle
 
 __all__ = [

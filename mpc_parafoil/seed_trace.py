@@ -27,7 +27,7 @@ from mpc_parafoil.seed_elements import (
     seed_factors,
     wind_point,
 )
-from mpc_parafoil.trim import TrimPoint
+from mpc_parafoil.trim_point import TrimPoint
 from mpc_parafoil.vehicle import Vehicle
 
 __all__ = [

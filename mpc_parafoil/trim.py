@@ -10,102 +10,40 @@ straight glide; turns are reached by continuation in ``delta_a`` from the straig
 stiff formulations (``seed6`` with the seed's per-degree yaw damping) need no simulation of a turn.
 
 Two-body formulations (``ninedof``) have more unknowns (the payload's attitude and rates);
-:func:`trim` hands them to :func:`trim_ninedof`, which returns the same :class:`TrimPoint`.
+:func:`trim` hands them to :func:`trim_ninedof`, which returns the same :class:`TrimPoint`
+(:mod:`mpc_parafoil.trim_point`, handed on here).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
-from typing import Any
 
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.dynamics.ninedof import from_rigid6
+from mpc_parafoil.dynamics.ninedof import NINEDOF_STATE_NAMES, from_rigid6
 from mpc_parafoil.errors import ModelError, SimulationError, TrimError
 from mpc_parafoil.integrators import rk4_step, rk4_steps
-from mpc_parafoil.model import TWO_BODY_FORMULATIONS, ParafoilModel, build_model
+from mpc_parafoil.model import STATE_NAMES, TWO_BODY_FORMULATIONS, ParafoilModel, build_model
+from mpc_parafoil.trim_point import TrimPoint
 
 __all__ = ["TRIM_STATES", "TrimPoint", "trim", "trim_ninedof"]
 
-# unknowns of a two-body trim: all states but position and canopy heading
-_NINEDOF_TRIM_IDX = (3, 4, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17)
-
 TRIM_STATES: tuple[str, ...] = ("phi", "theta", "u", "v", "w", "p", "q", "r")
-_IDX = np.array([3, 4, 6, 7, 8, 9, 10, 11])
+_IDX = np.array([STATE_NAMES.index(n) for n in TRIM_STATES])
+_N, _E, _UP, _PSI = (STATE_NAMES.index(n) for n in ("pN", "pE", "pU", "psi"))
+_U, _W = STATE_NAMES.index("u"), STATE_NAMES.index("w")
+_ROLL_PITCH = [STATE_NAMES.index("phi"), STATE_NAMES.index("theta")]
+
+# unknowns of a two-body trim: all states but position and canopy heading (psi_p is solved as
+# the relative heading psi_p - psi); equations: their derivatives, psi_p' - psi' for psi_p
+_NX9 = len(NINEDOF_STATE_NAMES)
+_NINEDOF_TRIM_IDX = tuple(i for i, n in enumerate(NINEDOF_STATE_NAMES)
+                          if n not in ("pN", "pE", "pU", "psi"))
+_PSI9, _PSI_P = NINEDOF_STATE_NAMES.index("psi"), NINEDOF_STATE_NAMES.index("psi_p")
+_BEFORE_PSI_P = [i for i in _NINEDOF_TRIM_IDX if i < _PSI_P]
+_AFTER_PSI_P = slice(_PSI_P + 1, _NX9)
 
 Array = npt.NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class TrimPoint:
-    """A steady flight condition of a model in still air.
-
-    Attributes
-    ----------
-    formulation, vehicle : str
-        Where it came from.
-    x : (nx,) array
-        Full state of the model (position zero, canopy heading zero).
-    u : (2,) array
-        ``[delta_s, delta_a]``.
-    airspeed : float
-        Canopy airspeed, m/s.
-    alpha, beta : float
-        Canopy angle of attack (from the chord) and sideslip, rad.
-    glide_ratio : float
-        Horizontal over vertical speed (still air).
-    sink_rate : float
-        Descent rate, m/s (positive down).
-    horizontal_speed : float
-        m/s.
-    turn_rate : float
-        Heading rate ``psi_dot``, rad/s (positive turns right).
-    residual : float
-        Max-abs of the trimmed derivatives at the solution (eight for 12-state models).
-    iterations : int
-        Newton iterations taken (all continuation steps together).
-    """
-
-    formulation: str
-    vehicle: str
-    x: Array
-    u: Array
-    airspeed: float
-    alpha: float
-    beta: float
-    glide_ratio: float
-    sink_rate: float
-    horizontal_speed: float
-    turn_rate: float
-    residual: float
-    iterations: int
-
-    @property
-    def turn_radius(self) -> float:
-        """Ground-track turn radius in still air, m (``inf`` for a straight glide)."""
-        if abs(self.turn_rate) < 1e-12:
-            return float("inf")
-        return self.horizontal_speed / abs(self.turn_rate)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON form printed by ``mpc-parafoil trim`` (degrees where named ``_deg``)."""
-        return {
-            "airspeed": self.airspeed,
-            "alpha_deg": float(np.rad2deg(self.alpha)),
-            "beta_deg": float(np.rad2deg(self.beta)),
-            "theta_deg": float(np.rad2deg(self.x[4])),
-            "phi_deg": float(np.rad2deg(self.x[3])),
-            "u": float(self.x[6]),
-            "v": float(self.x[7]),
-            "w": float(self.x[8]),
-            "glide_ratio": self.glide_ratio,
-            "sink_rate": self.sink_rate,
-            "turn_rate_deg_s": float(np.rad2deg(self.turn_rate)),
-            "x": [float(v) for v in self.x],
-            "residual": self.residual,
-        }
 
 
 def _residual_function(model: ParafoilModel) -> ca.Function:
@@ -145,7 +83,8 @@ def _newton(
 
 def _initial_guess(model: ParafoilModel, delta_s: float) -> Array:
     """Settle a straight glide by simulation (60 s, RK4 at 0.01 s)."""
-    x0 = np.array([0.0, 0.0, 1.0e4, 0.0, 0.0, 0.0, 7.0, 0.0, 2.0, 0.0, 0.0, 0.0])
+    x0 = np.zeros(len(STATE_NAMES))
+    x0[_UP], x0[_U], x0[_W] = 1.0e4, 7.0, 2.0
     steps = rk4_steps(rk4_step(model), 6000)
     xs = np.asarray(steps(x0, [delta_s, 0.0], [0.0, 0.0, 0.0], 0.01))
     x_end = xs[:, -1]
@@ -167,9 +106,9 @@ def _check_physical(
     if abs(beta) > np.deg2rad(45.0):
         raise TrimError(f"{where}: expected |sideslip| < 45 deg, got {np.rad2deg(beta):.1f} deg "
                         "(a root of the equations that is not a flight)")
-    if np.any(np.abs(x[3:5]) > np.deg2rad(85.0)):
+    if np.any(np.abs(x[_ROLL_PITCH]) > np.deg2rad(85.0)):
         raise TrimError(f"{where}: expected |roll|, |pitch| < 85 deg, got "
-                        f"{np.rad2deg(x[3:5]).round(1).tolist()} deg")
+                        f"{np.rad2deg(x[_ROLL_PITCH]).round(1).tolist()} deg")
 
 
 def trim(
@@ -218,11 +157,32 @@ def trim(
             raise TrimError(f"{name}: expected a value in [{a}, {b}], got {val}")
     if model.formulation in TWO_BODY_FORMULATIONS:
         return _trim_two_body(model, delta_s, delta_a, tol, guess)
+    z, norm, total_it = _solve(model, delta_s, delta_a, tol, max_iter, continuation_steps, guess)
+    if not norm <= tol:
+        hint = ""
+        if model.formulation == "seed6" and delta_a != 0.0:
+            hint = (" (seed6 has no side force, so nothing balances the centripetal force of a "
+                    "turn and no steady turn exists; use rigid6)")
+        raise TrimError(
+            f"{model.formulation} trim at delta_s = {delta_s}, delta_a = {delta_a}: expected a "
+            f"residual <= {tol:g}, got {norm:.3g}{hint}"
+        )
+    x = np.zeros(model.nx)
+    x[_IDX] = z
+    u = np.array([delta_s, delta_a], dtype=float)
+    tp = _trim_point(model, x, u, model.xdot(x, u), norm, total_it)
+    _check_physical(model, x, tp.sink_rate, tp.beta, delta_s, delta_a)
+    return tp
+
+
+def _solve(model: ParafoilModel, delta_s: float, delta_a: float, tol: float, max_iter: int,
+           continuation_steps: int, guess: TrimPoint | None) -> tuple[Array, float, int]:
+    """Newton from ``guess``, else from the simulated straight glide and by continuation in
+    ``delta_a``: the unknowns, the residual and the iterations taken."""
     f = _residual_function(model)
     total_it = 0
     if guess is not None:
         z = guess.x[_IDX].copy()
-        targets = [float(delta_a)]
         z, norm, it = _newton(f, z, np.array([delta_s, delta_a]), tol, max_iter)
         total_it += it
         if norm > tol:
@@ -240,23 +200,15 @@ def trim(
         for da in targets:
             z, norm, it = _newton(f, z, np.array([delta_s, da]), tol, max_iter)
             total_it += it
-    if not norm <= tol:
-        hint = ""
-        if model.formulation == "seed6" and delta_a != 0.0:
-            hint = (" (seed6 has no side force, so nothing balances the centripetal force of a "
-                    "turn and no steady turn exists; use rigid6)")
-        raise TrimError(
-            f"{model.formulation} trim at delta_s = {delta_s}, delta_a = {delta_a}: expected a "
-            f"residual <= {tol:g}, got {norm:.3g}{hint}"
-        )
-    x = np.zeros(model.nx)
-    x[_IDX] = z
-    u = np.array([delta_s, delta_a], dtype=float)
-    xd = model.xdot(x, u)
+    return z, norm, total_it
+
+
+def _trim_point(model: ParafoilModel, x: Array, u: Array, xd: Array, residual: float,
+                iterations: int) -> TrimPoint:
+    """The :class:`TrimPoint` of a solved state ``x`` with inputs ``u`` and derivative ``xd``."""
     V, alpha, beta = model.air(x)
-    horiz = float(np.hypot(xd[0], xd[1]))
-    sink = float(-xd[2])
-    _check_physical(model, x, sink, beta, delta_s, delta_a)
+    horiz = float(np.hypot(xd[_N], xd[_E]))
+    sink = float(-xd[_UP])
     return TrimPoint(
         formulation=model.formulation,
         vehicle=model.vehicle.name,
@@ -268,9 +220,9 @@ def trim(
         glide_ratio=horiz / sink if sink > 0 else float("inf"),
         sink_rate=sink,
         horizontal_speed=horiz,
-        turn_rate=float(xd[5]),
-        residual=norm,
-        iterations=total_it,
+        turn_rate=float(xd[_PSI]),
+        residual=residual,
+        iterations=iterations,
     )
 
 
@@ -331,35 +283,28 @@ def trim_ninedof(
         x_guess = from_rigid6(rigid.x, model.vehicle)
     else:
         x_guess = np.asarray(guess, dtype=float).ravel()
-        if x_guess.size != 18 or not np.all(np.isfinite(x_guess)):
-            raise ModelError(f"guess: expected 18 finite values, got {x_guess.size}")
+        if x_guess.size != _NX9 or not np.all(np.isfinite(x_guess)):
+            raise ModelError(f"guess: expected {_NX9} finite values, got {x_guess.size}")
     idx = list(_NINEDOF_TRIM_IDX)
     z = ca.SX.sym("z", len(idx))
-    u = ca.SX.sym("u", 2)
-    x = ca.SX.zeros(18)
+    u = ca.SX.sym("u", model.nu)
+    x = ca.SX.zeros(_NX9)
     for k, i in enumerate(idx):
         x[i] = z[k]
     f = model.dynamics(x, u, ca.DM.zeros(3))
-    res = ca.vertcat(f[[3, 4, 6, 7, 8, 9, 10, 11, 12, 13]], f[14] - f[5], f[15:18])
+    res = ca.vertcat(f[_BEFORE_PSI_P], f[_PSI_P] - f[_PSI9], f[_AFTER_PSI_P])
     solver = ca.rootfinder("ninedof_trim", "newton", ca.Function("g", [z, u], [res]),
                            {"abstol": tol, "max_iter": 100, "error_on_fail": False})
     z0 = x_guess[idx].copy()
-    z0[10] -= x_guess[5]  # relative heading
+    z0[idx.index(_PSI_P)] -= x_guess[_PSI9]  # relative heading
     u0 = np.array([delta_s, delta_a], dtype=float)
     zs = np.asarray(solver(z0, u0), dtype=float).ravel()
-    x_trim = np.zeros(18)
+    x_trim = np.zeros(_NX9)
     x_trim[idx] = zs
     xd = model.xdot(x_trim, u0)
-    norm = float(np.max(np.abs(np.concatenate([xd[[3, 4, *range(6, 14)]], [xd[14] - xd[5]],
-                                                 xd[15:18]]))))
+    norm = float(np.max(np.abs(np.concatenate([xd[_BEFORE_PSI_P], [xd[_PSI_P] - xd[_PSI9]],
+                                                 xd[_AFTER_PSI_P]]))))
     if not (np.isfinite(norm) and norm <= max(tol, 1e-9)):
         raise TrimError(f"ninedof trim at delta_s = {delta_s}, delta_a = {delta_a}: expected a "
                         f"residual <= {tol:g}, got {norm:.3g}")
-    V, alpha, beta = model.air(x_trim)
-    horiz, sink = float(np.hypot(xd[0], xd[1])), float(-xd[2])
-    return TrimPoint(
-        formulation="ninedof", vehicle=model.vehicle.name, x=x_trim, u=u0, airspeed=V,
-        alpha=alpha, beta=beta, glide_ratio=horiz / sink if sink > 0 else float("inf"),
-        sink_rate=sink, horizontal_speed=horiz, turn_rate=float(xd[5]), residual=norm,
-        iterations=int(solver.stats().get("iter_count", 0)),
-    )
+    return _trim_point(model, x_trim, u0, xd, norm, int(solver.stats().get("iter_count", 0)))
