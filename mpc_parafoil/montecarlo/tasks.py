@@ -32,6 +32,7 @@ import numpy as np
 from mpc_parafoil.drop import DropResult, DropScenario, run_drop
 from mpc_parafoil.errors import GuidanceError, MpcParafoilError, StudyError
 from mpc_parafoil.faults import Fault, describe
+from mpc_parafoil.model import STATE_NAMES
 from mpc_parafoil.montecarlo.cells import build_scenario, cell_values, world_cell
 from mpc_parafoil.montecarlo.study import NO_FAULT, PLANTS, Study, settings_field
 from mpc_parafoil.trajectory import FAILURE_STATUSES
@@ -63,6 +64,7 @@ TIMING_COLUMNS: tuple[str, ...] = ("wall_time_s", "mean_solve_time_ms", "max_sol
                                    "worker")
 """Wall-clock columns, kept out of ``drops.csv`` (they differ from run to run)."""
 
+_HORIZONTAL = [STATE_NAMES.index("pN"), STATE_NAMES.index("pE")]
 _SIM_INPUTS = ("vehicle", "formulation", "altitude", "dt", "u0", "w0", "duration", "inputs")
 
 
@@ -261,7 +263,7 @@ def _ground_offsets(result: DropResult) -> dict[str, float]:
     if s.target != "ground":
         return {}
     chi = s.approach_track
-    d = result.log.x[-1, :2] - np.asarray(s.window_centre[:2], float)
+    d = result.log.x[-1, _HORIZONTAL] - np.asarray(s.window_centre[:2], float)  # N, E
     along = float(d @ np.array([math.cos(chi), math.sin(chi)]))
     cross = float(d @ np.array([-math.sin(chi), math.cos(chi)]))
     return {"ground_cross_m": cross, "ground_along_m": along}
