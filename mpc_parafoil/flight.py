@@ -45,7 +45,8 @@ import numpy.typing as npt
 from mpc_parafoil.actuator import Actuator
 from mpc_parafoil.control.base import StepResult
 from mpc_parafoil.errors import SimulationError
-from mpc_parafoil.faults import Fault, FaultInjector
+from mpc_parafoil.fault_injector import FaultInjector
+from mpc_parafoil.fault_types import Fault
 from mpc_parafoil.flightlog import (
     FlightEnd,
     FlightLog,

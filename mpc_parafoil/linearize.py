@@ -18,6 +18,7 @@ Two coordinate sets are offered:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -242,7 +243,11 @@ def _wind_to_body(z: Any) -> Any:
     return ca.vertcat(phi, theta, psi, u, v, w, p, Q, r)
 
 
-_TO_WIND: ca.Function | None = None
+@functools.cache
+def _to_wind() -> ca.Function:
+    """The CasADi Function of :func:`_body_to_wind` on a (9,) body state, built on first use."""
+    xb = ca.SX.sym("xb", _NB)
+    return ca.Function("body_to_wind", [xb], [_body_to_wind(xb)])
 
 
 def wind_axes_state(x: npt.ArrayLike) -> Array:
@@ -253,14 +258,10 @@ def wind_axes_state(x: npt.ArrayLike) -> Array:
     x : (12,) or (9,) array
         A model state (navigation states first if 12), SI units.
     """
-    global _TO_WIND
     x_ = np.asarray(x, dtype=float).ravel()
     if x_.size not in (_NB, _NAV + _NB) or not np.all(np.isfinite(x_)):
         raise ModelError(f"x: expected {_NB} or {_NAV + _NB} finite values, got {x_.size}")
-    if _TO_WIND is None:
-        xb = ca.SX.sym("xb", _NB)
-        _TO_WIND = ca.Function("body_to_wind", [xb], [_body_to_wind(xb)])
-    return np.asarray(_TO_WIND(x_[-_NB:]), dtype=float).ravel()
+    return np.asarray(_to_wind()(x_[-_NB:]), dtype=float).ravel()
 
 
 def _operating_point(model: ParafoilModel, trim: TrimPoint, axes: Axes,

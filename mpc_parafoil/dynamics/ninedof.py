@@ -92,8 +92,6 @@ NINEDOF_STATE_UNITS: tuple[str, ...] = (
     "rad", "rad", "rad", "rad/s", "rad/s", "rad/s",
 )
 _LOWER = np.concatenate([STATE_LOWER, STATE_LOWER[3:6], STATE_LOWER[9:12]])
-# trim unknowns: everything but position and canopy heading; psi_p is solved as psi_p - psi
-_TRIM_IDX = (3, 4, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17)
 _AUX_NAMES = ("joint_force", "energy", "relative_angles", "canopy_cg", "payload_cg",
               "canopy_cg_velocity", "payload_cg_velocity")
 
