@@ -189,18 +189,8 @@ def _add_model_arguments(parser: argparse.ArgumentParser, *, inputs: bool = True
                         help="print one JSON object instead of a readable summary")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``mpc-parafoil`` (errors raise instead of exiting).
-
-    Returns
-    -------
-    argparse.ArgumentParser
-    """
-    parser = Parser(prog=PROG, description="Model-predictive-control toolkit for guided "
-                                            "ram-air parafoils.")
-    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-
+def _add_simulate(sub: Any) -> None:
+    """Add ``simulate`` (open-loop glide) to the subparsers ``sub``."""
     sim = sub.add_parser("simulate", help="open-loop glide with constant inputs; writes a "
                                           "trajectory, figures and a summary",
                          description="Open-loop glide from the seed's release state (level, no "
@@ -251,11 +241,17 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(handler=_command("cmd_simulate"))
     maneuver_command.extend_simulate(sim)
 
+
+def _add_trim(sub: Any) -> None:
+    """Add ``trim`` (steady glide or turn) to the subparsers ``sub``."""
     trm = sub.add_parser("trim", help="steady glide or steady turn",
                          description="Steady glide (delta_a = 0) or steady turn in still air.")
     _add_model_arguments(trm)
     trm.set_defaults(handler=_command("cmd_trim"))
 
+
+def _add_polar(sub: Any) -> None:
+    """Add ``polar`` (glide polar and turn envelope) to the subparsers ``sub``."""
     pol = sub.add_parser("polar", help="glide polar and steady-turn envelope; writes tables "
                                        "and figures",
                          description="Straight glides over symmetric brake 0..1 and steady "
@@ -275,6 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="output folder (default results/polar)")
     pol.set_defaults(handler=_command("cmd_polar"))
 
+
+def _add_linearize(sub: Any) -> None:
+    """Add ``linearize`` (linear model and modes) to the subparsers ``sub``."""
     lin = sub.add_parser("linearize", help="linear model and modes about a trim point",
                          description="Exact linearization about the steady glide or turn at "
                                      "--brake, --aileron, with its modal analysis.")
@@ -289,6 +288,9 @@ def build_parser() -> argparse.ArgumentParser:
                                        "at this sample time, s")
     lin.set_defaults(handler=_command("cmd_linearize"))
 
+
+def _add_plan(sub: Any) -> None:
+    """Add ``plan`` (path to a window or ground target) to the subparsers ``sub``."""
     pln = sub.add_parser("plan", help="path from a release point to a window or a ground "
                                       "target; writes plan.json and figures",
                          description="Plan a feasible path database Gamma(h) from a release "
@@ -322,6 +324,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="output folder (default results/plan)")
     pln.set_defaults(handler=_command("cmd_plan"))
 
+
+def _add_drop(sub: Any) -> None:
+    """Add ``drop`` (guided drop) to the subparsers ``sub``."""
     drp = sub.add_parser("drop", help="guided drop through a window (or onto a ground point) "
                                       "with the linear MPC, pole placement and/or the NMPC",
                          description="Plan and fly a guided drop: by default the default "
@@ -376,12 +381,35 @@ def build_parser() -> argparse.ArgumentParser:
     drp.set_defaults(handler=_command("cmd_drop"))
     maneuver_command.extend_drop(drp)
 
+
+def _add_vehicles(sub: Any) -> None:
+    """Add ``vehicles`` (the built-in vehicles) to the subparsers ``sub``."""
     veh = sub.add_parser("vehicles", help="list the built-in vehicles",
                          description="List the built-in vehicles with their descriptions.")
     veh.add_argument("--json", action="store_true", help="print a JSON object name -> "
                                                          "description")
     veh.set_defaults(handler=_command("cmd_vehicles"))
 
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``mpc-parafoil`` (errors raise instead of exiting).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    parser = Parser(prog=PROG, description="Model-predictive-control toolkit for guided "
+                                            "ram-air parafoils.")
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    _add_simulate(sub)
+    _add_trim(sub)
+    _add_polar(sub)
+    _add_linearize(sub)
+    _add_plan(sub)
+    _add_drop(sub)
+    _add_vehicles(sub)
     codegen_command.add_parser(sub)
     study_command.add_parser(sub)
     identify_command.add_parser(sub)
