@@ -153,6 +153,66 @@ def write_outputs(study: Study, out: Path, rows: list[dict[str, Any]]) -> list[P
     return [drops, timing]
 
 
+def _fly(study: Study, journal: Journal, tasks: list[DropTask], todo: list[DropTask],
+         kinds: list[str], executor: Executor | None, progress: bool | Progress) -> None:
+    """Fly the drops ``todo`` of :func:`run_study` on ``executor``, each journalled as it
+    ends; the progress bar or callback counts them among ``tasks``."""
+    bar: Any = None
+    if progress is True:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="drop",
+                   desc=study.name, dynamic_ncols=True)
+    pool = executor if executor is not None else SerialExecutor()
+    futures: dict[Future[dict[str, Any]], DropTask] = {}
+
+    def record(fut: Future[dict[str, Any]], task: DropTask) -> None:
+        journal.append(_full_row(task, fut.result(), kinds))
+        if bar is not None:
+            bar.update(1)
+        elif callable(progress):
+            progress(len(journal.rows), len(tasks))
+
+    try:
+        if isinstance(pool, SerialExecutor):
+            # it flies each drop when submitted: journal it before the next one starts
+            for t in todo:
+                record(pool.submit(run_task, t), t)
+        else:
+            futures = {pool.submit(run_task, t): t for t in todo}
+            for fut in as_completed(futures):
+                record(fut, futures[fut])
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _write_all(study: Study, out_dir: Path, rows: list[dict[str, Any]], flown: int,
+               wall: float, command: str, figures: bool
+               ) -> tuple[dict[str, Any], list[Path]]:
+    """:func:`run_study`'s outputs from the journalled rows: the tables, the summary
+    (with the command, the wall time and the drops flown now), figures, the report."""
+    from mpc_parafoil.montecarlo.report import write_report
+    from mpc_parafoil.montecarlo.summary import summarize
+
+    outputs = write_outputs(study, out_dir, rows)
+    summary = summarize(study, rows)
+    summary["command"] = command
+    summary["wall_time_s"] = wall
+    summary["flown_now"] = flown
+    summary["drops_per_minute"] = 60.0 * flown / wall if wall > 0 and flown else None
+    if figures:
+        from mpc_parafoil.montecarlo.plots import plot_study
+
+        outputs += plot_study(study, rows, summary, out_dir)
+    outputs += write_report(study, summary, out_dir, outputs)
+    return summary, outputs
+
+
 def run_study(
     study: Study | str | Path,
     out: str | Path,
@@ -190,9 +250,6 @@ def run_study(
     StudyError
         If the folder holds another study (see :func:`open_study_folder`).
     """
-    from mpc_parafoil.montecarlo.report import write_report
-    from mpc_parafoil.montecarlo.summary import summarize
-
     if not isinstance(study, Study):
         study = load_study(study)
     out_dir = Path(out)
@@ -201,50 +258,9 @@ def run_study(
     kinds = sorted({c.kind for c in study.controllers})
     todo = [t for t in tasks if t.index not in journal.rows]
     t0 = time.perf_counter()
-    bar: Any = None
-    if progress is True:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="drop",
-                   desc=study.name, dynamic_ncols=True)
-    pool = executor if executor is not None else SerialExecutor()
-    futures: dict[Future[dict[str, Any]], DropTask] = {}
-
-    def record(fut: Future[dict[str, Any]], task: DropTask) -> None:
-        journal.append(_full_row(task, fut.result(), kinds))
-        if bar is not None:
-            bar.update(1)
-        elif callable(progress):
-            progress(len(journal.rows), len(tasks))
-
-    try:
-        if isinstance(pool, SerialExecutor):
-            # it flies each drop when submitted: journal it before the next one starts
-            for t in todo:
-                record(pool.submit(run_task, t), t)
-        else:
-            futures = {pool.submit(run_task, t): t for t in todo}
-            for fut in as_completed(futures):
-                record(fut, futures[fut])
-    except BaseException:
-        for fut in futures:
-            fut.cancel()
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
+    _fly(study, journal, tasks, todo, kinds, executor, progress)
     wall = time.perf_counter() - t0
     rows = journal.sorted_rows()
-    outputs = write_outputs(study, out_dir, rows)
-    summary = summarize(study, rows)
-    summary["command"] = command
-    summary["wall_time_s"] = wall
-    summary["flown_now"] = len(todo)
-    summary["drops_per_minute"] = 60.0 * len(todo) / wall if wall > 0 and todo else None
-    if figures:
-        from mpc_parafoil.montecarlo.plots import plot_study
-
-        outputs += plot_study(study, rows, summary, out_dir)
-    outputs += write_report(study, summary, out_dir, outputs)
+    summary, outputs = _write_all(study, out_dir, rows, len(todo), wall, command, figures)
     return StudyResult(study=study, out=out_dir, rows=rows, flown=len(todo), wall_time_s=wall,
                        summary=summary, outputs=outputs)
