@@ -35,6 +35,13 @@ Array = npt.NDArray[np.float64]
 
 
 def arrays_to_dict(obj: Any) -> dict[str, Any]:
+    """JSON form of a reference dataclass: arrays as lists, non-finite scalars as ``None``.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        A reference (its fields are arrays, strings, integers or floats).
+    """
     out: dict[str, Any] = {}
     for name in obj.__dataclass_fields__:
         value = getattr(obj, name)
@@ -48,6 +55,13 @@ def arrays_to_dict(obj: Any) -> dict[str, Any]:
 
 
 def freeze_arrays(obj: Any) -> None:
+    """Replace each array field of a frozen dataclass by a read-only float copy.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        A reference, from its ``__post_init__``.
+    """
     for name in obj.__dataclass_fields__:
         value = getattr(obj, name)
         if isinstance(value, np.ndarray):
@@ -57,6 +71,15 @@ def freeze_arrays(obj: Any) -> None:
 
 
 def check_horizon(dt: float, n: int) -> tuple[float, int]:
+    """The horizon's step and number of steps, checked.
+
+    Parameters
+    ----------
+    dt : float
+        Step, s (finite, > 0).
+    n : int
+        Number of steps (>= 1).
+    """
     if not (isinstance(dt, int | float | np.floating) and math.isfinite(dt) and dt > 0.0):
         raise GuidanceError(f"dt: expected a finite step > 0 s, got {dt!r}")
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
@@ -65,6 +88,13 @@ def check_horizon(dt: float, n: int) -> tuple[float, int]:
 
 
 def check_settings(settings: LookaheadSettings | None) -> LookaheadSettings:
+    """The lookahead settings, checked; ``None`` gives the defaults.
+
+    Parameters
+    ----------
+    settings : LookaheadSettings or None
+        The tuning.
+    """
     settings = LookaheadSettings() if settings is None else settings
     if not isinstance(settings, LookaheadSettings):
         raise GuidanceError(f"settings: expected LookaheadSettings, got {type(settings).__name__}")
@@ -72,13 +102,35 @@ def check_settings(settings: LookaheadSettings | None) -> LookaheadSettings:
 
 
 def along_window(geo: PathGeometry, settings: LookaheadSettings) -> float:
-    """Half-width in distance along the path of the altitude window, m."""
+    """Half-width in distance along the path of the altitude window, m.
+
+    Parameters
+    ----------
+    geo : PathGeometry
+        The path (its largest required glide ratio).
+    settings : LookaheadSettings
+        The locating window, m of altitude.
+    """
     return settings.locate_altitude_window * max(geo.max_glide_ratio, 1.0)
 
 
 def track_ground_speed(track: float, wind: Array, wn: float, we: float, airspeed: float,
-                  where: str) -> float:
-    """Wind-triangle ground speed along ``track`` (:func:`fly_track`'s, and its errors)."""
+                       where: str) -> float:
+    """Wind-triangle ground speed along ``track`` (:func:`fly_track`'s, and its errors), m/s.
+
+    Parameters
+    ----------
+    track : float
+        Ground track, rad clockwise from north.
+    wind : (3,) array
+        NEU m/s.
+    wn, we : float
+        Its north and east components, m/s.
+    airspeed : float
+        Horizontal airspeed, m/s.
+    where : str
+        What asked, for the message.
+    """
     out = wind_triangle_xy(track, wn, we, airspeed)
     if out is None:
         out = fly_track(track, wind, airspeed, where)
@@ -86,9 +138,25 @@ def track_ground_speed(track: float, wind: Array, wn: float, we: float, airspeed
 
 
 def advance_along(geo: PathGeometry, s: float, dt: float, wind: Array, airspeed: float,
-                   where: str) -> float:
+                  where: str) -> float:
     """Distance along the path after ``dt`` s at the wind-triangle ground speed of each
-    segment, joints crossed exactly; held at the path's end."""
+    segment, joints crossed exactly; held at the path's end, m.
+
+    Parameters
+    ----------
+    geo : PathGeometry
+        The path.
+    s : float
+        Start, m along the path.
+    dt : float
+        s.
+    wind : (3,) array
+        NEU m/s.
+    airspeed : float
+        Horizontal airspeed, m/s.
+    where : str
+        What asked, for the message.
+    """
     seg = geo._s
     cum, total = seg.cum, seg.total
     wn, we = float(wind[0]), float(wind[1])
@@ -105,7 +173,19 @@ def advance_along(geo: PathGeometry, s: float, dt: float, wind: Array, airspeed:
 
 
 def time_to_end(geo: PathGeometry, s: float, wind: Array, airspeed: float) -> float:
-    """Time from ``s`` to the path's end at the wind-triangle ground speed of each segment, s."""
+    """Time from ``s`` to the path's end at the wind-triangle ground speed of each segment, s.
+
+    Parameters
+    ----------
+    geo : PathGeometry
+        The path.
+    s : float
+        Start, m along the path.
+    wind : (3,) array
+        NEU m/s.
+    airspeed : float
+        Horizontal airspeed, m/s.
+    """
     seg = geo._s
     cum, t = seg.cum, 0.0
     wn, we = float(wind[0]), float(wind[1])
@@ -118,6 +198,15 @@ def time_to_end(geo: PathGeometry, s: float, wind: Array, airspeed: float) -> fl
 
 
 def unwrap_from(angles: Array, start: float | None) -> Array:
+    """Angles made continuous, each within ``pi`` of the one before, the first of ``start``.
+
+    Parameters
+    ----------
+    angles : (N,) array
+        rad.
+    start : float or None
+        rad; ``None`` puts the first angle in ``[-pi, pi)``.
+    """
     out: list[float] = []
     ref = start
     for a in np.asarray(angles, dtype=float).tolist():
