@@ -34,8 +34,9 @@ from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.control.pole_placement import PolePlacement, PolePlacementSettings
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.flight import AutopilotOutput
-from mpc_parafoil.guidance.envelope import wind_triangle
+from mpc_parafoil.guidance.energy import brake_for_height, drop_by_brake, energy_state
 from mpc_parafoil.guidance.lookahead import LookaheadCommand, LookaheadSettings, lookahead_command
+from mpc_parafoil.guidance.mean_wind import MeanWindEstimator, MeanWindSettings
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import Plan, Replanner
 from mpc_parafoil.guidance.reference import (
@@ -80,7 +81,6 @@ class _SpeedTable:
         self.brakes = np.asarray(polar.delta_s)
         self.speeds = np.asarray(polar.horizontal_speed)
         self.sinks = np.asarray(polar.sink_rate)
-        self.best = int(np.argmax(self.speeds / self.sinks))
 
     def __call__(self, delta_s: float) -> float:
         return float(np.interp(delta_s, self.brakes, self.speeds))
@@ -96,31 +96,16 @@ class _SpeedTable:
 
     def energy_brake(self, path: PathDatabase, cmd: LookaheadCommand, estimate: Estimate,
                      default: float) -> float:
-        """Brake for the ground glide ratio that ends the remaining path at its end altitude
-        (``default`` within 1 m of the end altitude or 5 m of the end)."""
+        """Brake whose drop over the rest of the path, segment by segment in the estimated
+        wind (:func:`~mpc_parafoil.guidance.energy.drop_by_brake`), is the height above the
+        path's end (``default`` within 1 m of the end altitude or 5 m of the end)."""
         remaining = max(path.length() - cmd.along, 0.0)
         drop = float(estimate.x[2] - path.bottom)
         if drop > 1.0 and remaining > 5.0:
-            return self.brake_for_ground_glide(remaining / drop, cmd.track, estimate.wind)
+            drops = drop_by_brake(path, cmd.along, self.brakes, self.speeds, self.sinks,
+                                  estimate.wind)
+            return brake_for_height(drop, self.brakes, drops, default)
         return default
-
-    def brake_for_ground_glide(self, glide: float, track: float, wind: Array) -> float:
-        """Brake whose ground glide ratio along ``track`` in ``wind`` is ``glide``, on the
-        branch from best glide to full brake (clipped to it)."""
-        g = np.full(self.brakes.size, np.nan)
-        for i, (vh, sink) in enumerate(zip(self.speeds, self.sinks, strict=True)):
-            try:
-                _, vg = wind_triangle(track, wind, float(vh))
-            except GuidanceError:
-                continue
-            if sink - wind[2] > 0:
-                g[i] = vg / (sink - wind[2])
-        gb, bb = g[self.best:], self.brakes[self.best:]
-        ok = np.isfinite(gb)
-        if not np.any(ok):
-            return float(self.brakes[-1])
-        gb, bb = gb[ok][::-1], bb[ok][::-1]  # increasing glide ratio
-        return float(np.interp(glide, gb, bb))
 
 
 class MPCAutopilot:
@@ -419,8 +404,11 @@ class NMPCAutopilot:
 class ReplanningAutopilot:
     """Any autopilot with in-flight re-planning: every ``every`` seconds the
     :class:`~mpc_parafoil.guidance.planner.Replanner` checks the estimate against the plan
-    (wind change, deviation, reachability; rate-limited, frozen on the final) and, when it
-    makes a new plan, the inner autopilot flies the new path from then on.
+    (mean-wind change, deviation, the brake authority left, reachability; rate-limited,
+    frozen at the very end) and, when it makes a new plan, the inner autopilot flies the new
+    path from then on. The re-planner is given the horizontal mean wind
+    (:class:`~mpc_parafoil.guidance.mean_wind.MeanWindEstimator` of the navigation's wind,
+    which with perfect navigation is the true air data), never the gust.
 
     Parameters
     ----------
@@ -432,23 +420,33 @@ class ReplanningAutopilot:
         Re-planning rules and the envelope.
     every : float
         Seconds between checks.
+    mean_wind : MeanWindSettings, optional
+        The mean-wind filter (default: the re-planner's ``wind_time_constant``); it starts at
+        the plan's wind.
     """
 
-    def __init__(self, inner: Any, plan: Plan, replanner: Replanner, every: float = 1.0) -> None:
+    def __init__(self, inner: Any, plan: Plan, replanner: Replanner, every: float = 1.0,
+                 mean_wind: MeanWindSettings | None = None) -> None:
         if not (math.isfinite(every) and every > 0.0):
             raise GuidanceError(f"every: expected a positive interval in s, got {every}")
         self.inner, self.replanner, self.every = inner, replanner, float(every)
         self.name, self.dt = inner.name, inner.dt
         self._first = plan
-        self.plan = plan
+        self._wind_settings = (MeanWindSettings(replanner.settings.wind_time_constant)
+                               if mean_wind is None else mean_wind)
+        self.reset_state()
+
+    def reset_state(self) -> None:
+        self.plan = self._first
         self._next = 0.0
+        self._along: float | None = None
+        self.mean_wind = MeanWindEstimator(self._wind_settings, initial=self._first.wind)
 
     def reset(self) -> None:
         """Back to the release plan."""
         self.inner.reset()
-        self.plan = self._first
+        self.reset_state()
         self.inner.path = self._first.path
-        self._next = 0.0
 
     def step(self, t: float, estimate: Estimate) -> AutopilotOutput:
         """Check the plan when due, then the inner autopilot's command.
@@ -460,13 +458,19 @@ class ReplanningAutopilot:
         estimate : Estimate
             Navigation output.
         """
+        wind = self.mean_wind.update(t, estimate.wind)
         if t >= self._next - 1e-9:
             self._next = t + self.every
             new = self.replanner.update(t, estimate.x[:3], float(estimate.x[PSI]),
-                                        estimate.wind, self.plan)
+                                        wind, self.plan, self._along)
             if new is not self.plan:
                 self.plan = new
                 self.inner.path = new.path
         out = self.inner.step(t, estimate)
+        self._along = float(out.references["along"]) if "along" in out.references else None
         out.references["replans"] = float(self.replanner.count)
+        if self._along is not None:
+            out.references["authority"] = energy_state(
+                self.plan.path, self._along, float(estimate.x[2]), self.replanner.envelope,
+                wind).authority
         return out

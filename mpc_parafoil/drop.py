@@ -271,6 +271,8 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
     log.meta.update({"seed": s.seed, "controller": controller})
     metrics = flight_metrics(log, target)
     metrics["replan_count"] = replanner.count if replanner is not None else 0
+    log.meta["replans"] = ([e.to_dict() for e in replanner.events]
+                           if replanner is not None else [])
     return DropResult(scenario=s, controller=controller, plan=planned, log=log,
                       metrics=metrics, target=target)
 

@@ -253,7 +253,7 @@ PLANNER = Spec(PlannerSettings, GuidanceError, {
     "window_overshoot": pos(), "facade_clearance": nonneg(), "release_run": nonneg(),
     "polygon_sides": integer(8, 720), "max_loops": integer(0, 1000), "calm_wind": nonneg(),
     "min_replan_interval": nonneg(), "wind_change": pos(), "max_deviation": pos(),
-    "rejoin_drop": pos(), "freeze_height": nonneg(),
+    "freeze_height": nonneg(),
 })
 
 DROP = Spec(DropScenario, GuidanceError, {

@@ -53,16 +53,26 @@ class PlannerSettings:
         Horizontal wind below which a ground target is approached straight in, m/s
         (default 0.25).
     min_replan_interval : float
-        Shortest time between two re-plans, s (default 5).
+        Shortest time between two re-plans, s (default 1: the energy is managed at 1 Hz).
     wind_change : float
         Change of the wind estimate that triggers a re-plan, m/s (default 1).
     max_deviation : float
         Horizontal distance from ``Gamma(h)`` that triggers a re-plan, m (default 30).
-    rejoin_drop : float
-        Altitude below the vehicle of the rejoin point ``Gamma(h - rejoin_drop)``, m
-        (default 10).
     freeze_height : float
-        No re-plan on the final approach below this height above the path's end, m (default 30).
+        No re-plan on the final approach below this height above the path's end, m (default 6:
+        the last ~2 s, left to the brake and the heading loop).
+    authority_tolerance : float
+        How far the brake authority the rest of the path needs
+        (:class:`~mpc_parafoil.guidance.energy.EnergyState`) may drift from what the plan
+        itself needs at that point before the energy is re-planned, in (0, 1] (default 0.25:
+        a quarter of the brake's range; on the final only a brake that cannot make it on its
+        own, authority outside [0, 1], triggers).
+    replan_final_length : float
+        Shortest final of a re-plan from inside the final approach, m (default 15: the final
+        entry moves ahead of the vehicle and the pattern before it takes the energy).
+    wind_time_constant : float
+        Time constant of the mean wind the re-plans use
+        (:class:`~mpc_parafoil.guidance.mean_wind.MeanWindEstimator`), s (default 5).
     """
 
     margin: float = 0.05
@@ -75,11 +85,13 @@ class PlannerSettings:
     polygon_sides: int = 36
     max_loops: int = 30
     calm_wind: float = 0.25
-    min_replan_interval: float = 5.0
+    min_replan_interval: float = 1.0
     wind_change: float = 1.0
     max_deviation: float = 30.0
-    rejoin_drop: float = 10.0
-    freeze_height: float = 30.0
+    freeze_height: float = 6.0
+    authority_tolerance: float = 0.25
+    replan_final_length: float = 15.0
+    wind_time_constant: float = 5.0
 
     def __post_init__(self) -> None:
         rules: dict[str, _Rule] = {
@@ -91,7 +103,9 @@ class PlannerSettings:
             "max_loops": ("an integer in [0, 1000]", lambda v: 0 <= v <= 1000),
             "calm_wind": _NONNEG,
             "min_replan_interval": _NONNEG, "wind_change": _POS, "max_deviation": _POS,
-            "rejoin_drop": _POS, "freeze_height": _NONNEG,
+            "freeze_height": _NONNEG,
+            "authority_tolerance": ("in (0, 1]", lambda v: 0.0 < v <= 1.0),
+            "replan_final_length": _POS, "wind_time_constant": _POS,
         }
         for f in fields(self):
             value = getattr(self, f.name)

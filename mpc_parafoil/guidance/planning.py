@@ -17,6 +17,7 @@ Positions are ``[N, E, U]`` in m, angles rad clockwise from north, winds north-e
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -128,10 +129,12 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
 
 
 def search(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
-           s: PlannerSettings, budget: TurnBudget, time: float) -> tuple[Plan | None, bool]:
-    """The best plan (or ``None``) and whether any brake reached the final entry at all."""
+           s: PlannerSettings, budget: TurnBudget, time: float,
+           finals: tuple[float, ...] | None = None) -> tuple[Plan | None, bool]:
+    """The best plan (or ``None``) and whether any brake reached the final entry at all
+    (final lengths ``finals``, default ``final_length`` then ``min_final_length``)."""
     reached, best = False, None
-    for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
+    for final_length in finals or dict.fromkeys((s.final_length, s.min_final_length)):
         for chi_f in final_tracks(target, p0, w, s):
             found = 0
             for brake in brake_order(envelope, chi_f, w, s.max_brake):
@@ -163,12 +166,23 @@ def search(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w
 MAX_KINK = math.radians(45.0)
 
 
+def _final_lengths(values: Sequence[float] | None) -> tuple[float, ...] | None:
+    if values is None:
+        return None
+    out = tuple(float(v) for v in values)
+    if not out or not all(is_finite(v) and v > 0.0 for v in out):
+        raise GuidanceError(f"final_lengths: expected positive lengths in m, got "
+                            f"{list(values)!r}")
+    return tuple(dict.fromkeys(out))
+
+
 def straight_in(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
-                s: PlannerSettings, budget: TurnBudget, time: float) -> Plan | None:
+                s: PlannerSettings, budget: TurnBudget, time: float,
+                finals: tuple[float, ...] | None = None) -> Plan | None:
     """The last resort: one straight air-frame leg from the release to the final entry at the
     brake that makes its length exactly ``V T`` (bisection in brake), with kinks of at most
     45 deg at both ends (the references round them); flagged ``last_resort``."""
-    for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
+    for final_length in finals or dict.fromkeys((s.final_length, s.min_final_length)):
         chi_f = final_tracks(target, p0, w, s)[0]
 
         def gap(brake: float, chi_f: float = chi_f, final_length: float = final_length) -> float:
@@ -210,7 +224,8 @@ def straight_in(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
 def plan(release_position: npt.ArrayLike, release_heading: float, target: Target,
          envelope: GlideEnvelope, wind: npt.ArrayLike = (0.0, 0.0, 0.0),
          settings: PlannerSettings | None = None, *, time: float = 0.0,
-         budget: TurnBudget | None = None) -> Plan:
+         budget: TurnBudget | None = None,
+         final_lengths: Sequence[float] | None = None) -> Plan:
     """Plan a feasible path from a release point to a target (see the module docstring).
 
     Parameters
@@ -231,6 +246,9 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
         Time stamp stored in the plan, s.
     budget : TurnBudget, optional
         The turn-rate budget (default :meth:`TurnBudget.from_envelope`).
+    final_lengths : sequence of float, optional
+        Final approach lengths to try in order, m (default ``settings.final_length`` then
+        ``settings.min_final_length``; a re-plan from inside the final passes shorter ones).
 
     Returns
     -------
@@ -272,14 +290,17 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
             f"release_position: expected it outside the facade (on the side of the normal "
             f"{target.normal_deg:g} deg), got {-float(target.outside_distance(p0)[0]):.1f} m "
             f"inside")
-    found, reached = search(p0, float(release_heading), target, envelope, w, s, b, float(time))
+    finals = _final_lengths(final_lengths)
+    found, reached = search(p0, float(release_heading), target, envelope, w, s, b, float(time),
+                            finals)
     if found is None and reached and b.margin > 0.0:
         # last resort: turns at the controller's full rate (no planner margin on it)
         found, _ = search(p0, float(release_heading), target, envelope, w, s,
-                          replace(b, margin=0.0), float(time))
+                          replace(b, margin=0.0), float(time), finals)
         found = replace(found, last_resort=True) if found is not None else None
     if found is None:
-        found = straight_in(p0, float(release_heading), target, envelope, w, s, b, float(time))
+        found = straight_in(p0, float(release_heading), target, envelope, w, s, b, float(time),
+                            finals)
     if found is not None:
         return found
     if not reached:
