@@ -34,7 +34,8 @@ from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.control.pole_placement import PolePlacement, PolePlacementSettings
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.flight import AutopilotOutput
-from mpc_parafoil.guidance.energy import brake_for_height, drop_by_brake, energy_state
+from mpc_parafoil.guidance.energy import energy_state
+from mpc_parafoil.guidance.envelope import wind_triangle
 from mpc_parafoil.guidance.lookahead import LookaheadCommand, LookaheadSettings, lookahead_command
 from mpc_parafoil.guidance.mean_wind import MeanWindEstimator, MeanWindSettings
 from mpc_parafoil.guidance.path import PathDatabase
@@ -81,6 +82,7 @@ class _SpeedTable:
         self.brakes = np.asarray(polar.delta_s)
         self.speeds = np.asarray(polar.horizontal_speed)
         self.sinks = np.asarray(polar.sink_rate)
+        self.best = int(np.argmax(self.speeds / self.sinks))
 
     def __call__(self, delta_s: float) -> float:
         return float(np.interp(delta_s, self.brakes, self.speeds))
@@ -96,16 +98,31 @@ class _SpeedTable:
 
     def energy_brake(self, path: PathDatabase, cmd: LookaheadCommand, estimate: Estimate,
                      default: float) -> float:
-        """Brake whose drop over the rest of the path, segment by segment in the estimated
-        wind (:func:`~mpc_parafoil.guidance.energy.drop_by_brake`), is the height above the
-        path's end (``default`` within 1 m of the end altitude or 5 m of the end)."""
+        """Brake for the ground glide ratio that ends the remaining path at its end altitude
+        (``default`` within 1 m of the end altitude or 5 m of the end)."""
         remaining = max(path.length() - cmd.along, 0.0)
         drop = float(estimate.x[2] - path.bottom)
         if drop > 1.0 and remaining > 5.0:
-            drops = drop_by_brake(path, cmd.along, self.brakes, self.speeds, self.sinks,
-                                  estimate.wind)
-            return brake_for_height(drop, self.brakes, drops, default)
+            return self.brake_for_ground_glide(remaining / drop, cmd.track, estimate.wind)
         return default
+
+    def brake_for_ground_glide(self, glide: float, track: float, wind: Array) -> float:
+        """Brake whose ground glide ratio along ``track`` in ``wind`` is ``glide``, on the
+        branch from best glide to full brake (clipped to it)."""
+        g = np.full(self.brakes.size, np.nan)
+        for i, (vh, sink) in enumerate(zip(self.speeds, self.sinks, strict=True)):
+            try:
+                _, vg = wind_triangle(track, wind, float(vh))
+            except GuidanceError:
+                continue
+            if sink - wind[2] > 0:
+                g[i] = vg / (sink - wind[2])
+        gb, bb = g[self.best:], self.brakes[self.best:]
+        ok = np.isfinite(gb)
+        if not np.any(ok):
+            return float(self.brakes[-1])
+        gb, bb = gb[ok][::-1], bb[ok][::-1]  # increasing glide ratio
+        return float(np.interp(glide, gb, bb))
 
 
 class MPCAutopilot:

@@ -1,7 +1,7 @@
 """Energy management in flight: the brake's band (mpc_parafoil.guidance.energy) and the
 re-planner that acts on it (mpc_parafoil.guidance.replan).
 
-The band and the drop per brake are checked against the wind triangle written out by hand on
+The band is checked against the wind triangle written out by hand on
 straight paths; the re-planner against what its rules promise (a new plan from where the
 vehicle is, a shorter final from inside the final, the mean wind of the new plan, the
 authority brought back toward the middle).
@@ -17,12 +17,7 @@ import pytest
 
 from mpc_parafoil import build_model, load_vehicle
 from mpc_parafoil.errors import GuidanceError
-from mpc_parafoil.guidance.energy import (
-    EnergyState,
-    brake_for_height,
-    drop_by_brake,
-    energy_state,
-)
+from mpc_parafoil.guidance.energy import EnergyState, energy_state
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import PlannerSettings, Replanner, TurnBudget, WindowTarget, plan
@@ -44,17 +39,6 @@ def _straight(length: float, track: float, drop: float) -> PathDatabase:
     return PathDatabase(np.array([[0.0, 0.0, 50.0], [*(length * u), 50.0 - drop]]))
 
 
-def test_drop_by_brake_is_the_wind_triangle_on_a_straight(vehicle: dict[str, Any]) -> None:
-    env = vehicle["envelope"]
-    path = _straight(100.0, math.radians(30.0), 40.0)
-    w = np.array([1.5, -2.0, 0.4])
-    got = drop_by_brake(path, 25.0, env.delta_s, env.horizontal_speed, env.sink_rate, w)
-    chi = math.radians(30.0)
-    for k, (v, s) in enumerate(zip(env.horizontal_speed, env.sink_rate, strict=True)):
-        _, vg = wind_triangle(chi, w, float(v))
-        assert got[k] == pytest.approx(75.0 * (s - w[2]) / vg, rel=1e-12)
-
-
 def test_band_and_authority_on_a_straight(vehicle: dict[str, Any]) -> None:
     env = vehicle["envelope"]
     path = _straight(80.0, 0.0, 30.0)
@@ -74,21 +58,8 @@ def test_band_and_authority_on_a_straight(vehicle: dict[str, Any]) -> None:
 def test_band_ignores_the_vertical_gust(vehicle: dict[str, Any]) -> None:
     env, path = vehicle["envelope"], _straight(80.0, 0.5, 30.0)
     calm = energy_state(path, 0.0, 50.0, env, CROSS)
-    gust = energy_state(path, 0.0, 50.0, env, CROSS + [0.0, 0.0, 2.0])
+    gust = energy_state(path, 0.0, 50.0, env, CROSS + np.array([0.0, 0.0, 2.0]))
     assert (gust.drop_flat, gust.drop_steep) == (calm.drop_flat, calm.drop_steep)
-
-
-def test_brake_for_height_inverts_the_drop(vehicle: dict[str, Any]) -> None:
-    env = vehicle["envelope"]
-    path = _straight(90.0, 0.0, 35.0)
-    drops = drop_by_brake(path, 0.0, env.delta_s, env.horizontal_speed, env.sink_rate, CROSS)
-    flat = int(np.argmin(drops))
-    for k in range(flat, env.delta_s.size):
-        assert brake_for_height(float(drops[k]), env.delta_s, drops, 0.5) == pytest.approx(
-            env.delta_s[k], abs=1e-12)
-    assert brake_for_height(1e3, env.delta_s, drops, 0.5) == env.delta_s[-1]
-    assert brake_for_height(0.0, env.delta_s, drops, 0.5) == env.delta_s[flat]
-    assert brake_for_height(10.0, env.delta_s, np.full(env.delta_s.size, np.inf), 0.4) == 0.4
 
 
 def test_energy_errors(vehicle: dict[str, Any]) -> None:
@@ -97,8 +68,6 @@ def test_energy_errors(vehicle: dict[str, Any]) -> None:
         energy_state("path", 0.0, 10.0, env, CROSS)  # type: ignore[arg-type]
     with pytest.raises(GuidanceError, match="along, altitude: expected finite"):
         energy_state(_straight(10.0, 0.0, 4.0), math.nan, 10.0, env, CROSS)
-    with pytest.raises(GuidanceError, match="polar: expected brakes, speeds and sinks"):
-        drop_by_brake(_straight(10.0, 0.0, 4.0), 0.0, [0.0, 1.0], [9.0], [3.0], CROSS)
     with pytest.raises(GuidanceError, match="authority_tolerance: expected in"):
         PlannerSettings(authority_tolerance=0.0)
 
@@ -172,12 +141,13 @@ def test_replan_starts_on_the_paths_heading(vehicle: dict[str, Any], default_pla
     env = vehicle["envelope"]
     pos, s = _on_path(default_plan, 8.0, 0.0)
     rp = Replanner(default_plan.settings, env, WINDOW)
-    new = rp.update(2.0, pos, math.radians(25.0), CROSS + [1.2, 0.0, 0.0], default_plan, s)
+    gusty = CROSS + np.array([1.2, 0.0, 0.0])
+    new = rp.update(2.0, pos, math.radians(25.0), gusty, default_plan, s)
     assert new is not default_plan
     old_track = float(default_plan.path.segment_tracks()[0])
     d0 = np.diff(new.path.waypoints[:2, :2], axis=0)[0]
     new_track = math.atan2(d0[1], d0[0])
-    psi_old, _ = wind_triangle(old_track, CROSS + [1.2, 0.0, 0.0], default_plan.airspeed)
+    psi_old, _ = wind_triangle(old_track, gusty, default_plan.airspeed)
     assert abs(new.release_heading - psi_old) < 1e-9
     assert abs((new_track - old_track + math.pi) % (2 * math.pi) - math.pi) < math.radians(15.0)
 

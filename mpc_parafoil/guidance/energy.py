@@ -29,11 +29,11 @@ import numpy.typing as npt
 
 from mpc_parafoil._checks import is_finite, short_repr
 from mpc_parafoil.errors import GuidanceError
-from mpc_parafoil.guidance._common import Array, _vec3
+from mpc_parafoil.guidance._common import _vec3
 from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
 from mpc_parafoil.guidance.path import PathDatabase
 
-__all__ = ["EnergyState", "brake_for_height", "drop_by_brake", "energy_state"]
+__all__ = ["EnergyState", "energy_state"]
 
 
 @dataclass(frozen=True)
@@ -110,63 +110,3 @@ def energy_state(path: PathDatabase, along: float, altitude: float, envelope: Gl
         steep = np.where(np.isfinite(limits[:, 0]), rest[keep] / limits[:, 0], math.inf)
     return EnergyState(height, float(rest.sum()), float(flat.sum()), float(steep.sum()))
 
-
-def drop_by_brake(path: PathDatabase, along: float, delta_s: npt.ArrayLike,
-                  horizontal_speed: npt.ArrayLike, sink_rate: npt.ArrayLike,
-                  wind: npt.ArrayLike) -> Array:
-    """Drop over the rest of the path at each brake of a glide polar, m.
-
-    Each remaining segment (ground length ``l_k`` on track ``chi_k``) is flown at the polar's
-    horizontal airspeed ``V(b)`` and sink ``s(b) - w_U`` with the ground speed of the wind
-    triangle, so its drop is ``l_k (s(b) - w_U) / V_g(chi_k, b)``; ``inf`` where the track
-    cannot be held or the air rises faster than the vehicle sinks.
-
-    Parameters
-    ----------
-    path : PathDatabase
-        The path being flown.
-    along : float
-        The vehicle's position along it, m.
-    delta_s, horizontal_speed, sink_rate : (K,) arrays
-        The glide polar: brakes, horizontal airspeeds and sink rates, m/s.
-    wind : (3,) array
-        Wind, north-east-up m/s (pass a zero vertical part not to count on the gust).
-    """
-    w = _vec3("wind", wind)
-    vh = np.asarray(horizontal_speed, dtype=float)[None, :]
-    sink = np.asarray(sink_rate, dtype=float)[None, :] - w[2]
-    if vh.shape != sink.shape or vh.shape[1] != np.asarray(delta_s).size:
-        raise GuidanceError(f"polar: expected brakes, speeds and sinks of one length, got "
-                            f"{np.asarray(delta_s).size}, {vh.shape[1]}, {sink.shape[1]}")
-    lengths = path.segment_lengths()
-    cum = np.concatenate([[0.0], np.cumsum(lengths)])
-    s = float(np.clip(along, 0.0, cum[-1]))
-    rest = np.clip(cum[1:] - np.maximum(cum[:-1], s), 0.0, None)
-    keep = rest > 0.0
-    if not np.any(keep):
-        return np.zeros(vh.shape[1])
-    chi = path.segment_tracks()[keep][:, None]
-    w_t = w[0] * np.cos(chi) + w[1] * np.sin(chi)
-    w_n = -w[0] * np.sin(chi) + w[1] * np.cos(chi)
-    ok = (np.abs(w_n) < vh) & (sink > 0.0)
-    vg = np.sqrt(np.where(ok, vh**2 - w_n**2, 0.0)) + w_t
-    ok &= vg > 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        drop = np.where(ok, rest[keep][:, None] * sink / np.where(ok, vg, 1.0), math.inf)
-    return drop.sum(axis=0)
-
-
-def brake_for_height(height: float, delta_s: npt.ArrayLike, drops: npt.ArrayLike,
-                     default: float) -> float:
-    """The brake whose drop over the rest of the path (:func:`drop_by_brake`) is ``height``
-    m, on the branch from the flattest glide to full brake, clipped to it; ``default`` when
-    no brake has a finite drop."""
-    b, d = np.asarray(delta_s, dtype=float), np.asarray(drops, dtype=float)
-    finite = np.isfinite(d)
-    if not np.any(finite):
-        return float(default)
-    flat = int(np.argmin(np.where(finite, d, np.inf)))
-    bb, dd = b[flat:], d[flat:]
-    ok = np.isfinite(dd)
-    bb, dd = bb[ok], np.maximum.accumulate(dd[ok])
-    return float(np.interp(height, dd, bb))
