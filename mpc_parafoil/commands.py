@@ -444,7 +444,8 @@ def cmd_drop(args: argparse.Namespace, argv: Sequence[str]) -> int:
         outputs += write_drop_logs(results, out, args.seed)
     rows = []
     for c, r in results.items():
-        row = {"controller": c, **r.metrics, "end_reason": r.log.end_reason}
+        row = {"controller": c, **r.metrics, "end_reason": r.log.end_reason,
+               "replans": r.log.meta.get("replans", [])}
         rows.append({**{k: row[k] for k in _DROP_KEYS}, **row})
     summary: dict[str, Any] = {
         "scenario": {"vehicle": scenario.vehicle, "target": scenario.target,

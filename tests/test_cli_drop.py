@@ -27,6 +27,10 @@ def test_drop_json_of_one_controller(tmp_path, capsys) -> None:
     summary = json.loads((out / "drop.json").read_text())
     assert summary["scenario"]["wind_speed_m_s"] == 3.66
     assert summary["plan"]["waypoints"]
+    replans = summary["results"][0]["replans"]  # each attempt with its reason
+    assert isinstance(replans, list)
+    assert sum(e["success"] for e in replans) == summary["results"][0]["replan_count"]
+    assert all(e["reason"] and e["time_s"] >= 0.0 for e in replans)
 
 
 def test_drop_of_the_nmpc_through_the_window(tmp_path, capsys) -> None:

@@ -10,11 +10,12 @@ permanent updraft. :class:`MeanWindEstimator` low-passes the horizontal componen
 
 the exact discretisation of ``tau dw/dt = w - w_bar`` for a sample held over ``Delta t`` (any,
 also irregular, sample spacing), and returns a wind with a zero vertical component: the
-vertical gust is never planned with. ``tau = 20 s`` (default) is longer than the gusts of the
-MIL-F-8785C / Dryden model at low altitude (length scales of 30-300 m below 300 m, i.e. 3-30 s
-at the 9-10 m/s airspeed) and well below the 40-60 s of a drop from 150 m, so a steady wind is
-found within one time constant of the first samples while a 2 s gust of 3 m/s moves the
-estimate by ``3 (1 - e^{-2/20}) = 0.29 m/s`` at most.
+vertical gust is never planned with. ``tau = 5 s`` (default, as the re-planner's
+``PlannerSettings.wind_time_constant``): the longitudinal gust of the MIL-F-8785C / Dryden model
+at 60 m above ground has a length scale of about 220 m, 30 s at the 7 m/s approach speed, longer
+than a final; over a 15-25 s drop it is the wind the rest of the flight sees, so the estimate
+follows it within a few seconds, while a 2 s gust of 3 m/s moves it by
+``3 (1 - e^{-2/5}) = 1.0 m/s`` at most.
 """
 
 from __future__ import annotations
@@ -39,10 +40,10 @@ class MeanWindSettings:
     Attributes
     ----------
     time_constant : float
-        Low-pass time constant ``tau``, s (default 20, module docstring).
+        Low-pass time constant ``tau``, s (default 5, module docstring).
     """
 
-    time_constant: float = 20.0
+    time_constant: float = 5.0
 
     def __post_init__(self) -> None:
         if not (is_finite(self.time_constant) and self.time_constant > 0.0):
