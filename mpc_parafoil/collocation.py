@@ -35,8 +35,11 @@ The linear systems are solved with a dense LU factorization **without pivoting**
 SX (:func:`lu_factor`, :func:`lu_solve`): the stage matrix is ``I - h A (x) J``, whose leading
 blocks are dominated by the identity along the stiff (negative) directions, and SX drops every
 product with a structural zero, so the factorization costs only what the sparsity of the model's
-Jacobian leaves (the positions feed nothing back). Every Function is plain SX: ``generate`` gives
-self-contained C with no linear-solver plugin.
+Jacobian leaves (the positions feed nothing back). One Newton iteration is one SX Function (and
+the last one, which also solves for the sensitivities, another), which the interval's MX Functions
+call ``newton_iterations`` times: the generated C holds each iteration once instead of unrolling
+them all (the code of a Radau IIA 2 interval with 5 iterations is then about a fifth), and is
+self-contained, with no linear-solver plugin.
 """
 
 from __future__ import annotations
@@ -225,32 +228,45 @@ class CollocationInterval:
     initial_stages: ca.Function
 
 
-def _step(fj: ca.Function, tb: Tableau, h: float, x: ca.SX, u: ca.SX, w: ca.SX, K: ca.SX,
-          iterations: int, sens: bool) -> tuple[ca.SX, ca.SX, ca.SX | None, ca.SX | None]:
+def _newton(fj: ca.Function, tb: Tableau, h: float, n: int, m: int, k: int, name: str
+            ) -> tuple[ca.Function, ca.Function]:
+    """One Newton iteration on the stage equations of one step, as two SX Functions:
+    ``(x, u, wind, K) -> K+`` and, for the last iteration, ``(x, u, wind, K) -> (K+, dx+/dx,
+    dx+/du)`` with the sensitivities from the same factorization. The interval calls them
+    ``newton_iterations`` times, so the generated C holds each iteration once."""
+    s = tb.c.size
+    x, u, w, K = ca.SX.sym("x", n), ca.SX.sym("u", m), ca.SX.sym("wind", k), ca.SX.sym("K", n, s)
+    Xs = [x + h * sum(tb.A[i, j] * K[:, j] for j in range(s) if tb.A[i, j] != 0.0)
+          for i in range(s)]
+    evals = [fj(Xi, u, w) for Xi in Xs]
+    G = ca.vertcat(*[K[:, i] - evals[i][0] for i in range(s)])
+    M = ca.SX.eye(n * s) - h * ca.vertcat(*[
+        ca.horzcat(*[tb.A[i, j] * evals[i][1] for j in range(s)]) for i in range(s)])
+    lu = lu_factor(M)
+    plain = ca.Function(f"{name}_newton", [x, u, w, K],
+                        [K - ca.reshape(lu_solve(lu, G), n, s)], ["x", "u", "wind", "K"],
+                        ["K_next"])
+    rhs = ca.horzcat(G, ca.vertcat(*[e[1] for e in evals]), ca.vertcat(*[e[2] for e in evals]))
+    sol = lu_solve(lu, rhs)
+    dK = sol[:, 1:]
+    dKx = sum(tb.b[j] * dK[j * n:(j + 1) * n, :n] for j in range(s))
+    dKu = sum(tb.b[j] * dK[j * n:(j + 1) * n, n:n + m] for j in range(s))
+    sens = ca.Function(f"{name}_newton_sens", [x, u, w, K],
+                       [K - ca.reshape(sol[:, 0], n, s), ca.SX.eye(n) + h * dKx,
+                        ca.SX(h * dKu)], ["x", "u", "wind", "K"], ["K_next", "A", "B"])
+    return plain, sens
+
+
+def _step(newton: tuple[ca.Function, ca.Function], tb: Tableau, h: float, x: ca.MX, u: ca.MX,
+          w: ca.MX, K: ca.MX, iterations: int, sens: bool
+          ) -> tuple[ca.MX, ca.MX, ca.MX | None, ca.MX | None]:
     """One step from stage guess ``K`` (n x s): ``(x+, K, dx+/dx, dx+/du)``."""
-    n, s = x.shape[0], tb.c.size
-    m = u.shape[0]
+    s = tb.c.size
     Ax = Bu = None
-    for it in range(iterations):
-        Xs = [x + h * sum(tb.A[i, j] * K[:, j] for j in range(s) if tb.A[i, j] != 0.0)
-              for i in range(s)]
-        evals = [fj(Xi, u, w) for Xi in Xs]
-        G = ca.vertcat(*[K[:, i] - evals[i][0] for i in range(s)])
-        M = ca.SX.eye(n * s) - h * ca.vertcat(*[
-            ca.horzcat(*[tb.A[i, j] * evals[i][1] for j in range(s)]) for i in range(s)])
-        lu = lu_factor(M)
-        last = it == iterations - 1
-        rhs = G
-        if sens and last:
-            rhs = ca.horzcat(G, ca.vertcat(*[e[1] for e in evals]),
-                             ca.vertcat(*[e[2] for e in evals]))
-        sol = lu_solve(lu, rhs)
-        K = K - ca.reshape(sol[:, 0], n, s)
-        if sens and last:
-            dK = sol[:, 1:]
-            dKx = sum(tb.b[j] * dK[j * n:(j + 1) * n, :n] for j in range(s))
-            dKu = sum(tb.b[j] * dK[j * n:(j + 1) * n, n:n + m] for j in range(s))
-            Ax, Bu = ca.SX.eye(n) + h * dKx, ca.SX(h * dKu)
+    for _ in range(iterations - 1 if sens else iterations):
+        K = newton[0](x, u, w, K)
+    if sens:
+        K, Ax, Bu = newton[1](x, u, w, K)
     xf = x + h * sum(tb.b[j] * K[:, j] for j in range(s))
     return xf, K, Ax, Bu
 
@@ -294,13 +310,14 @@ def collocation_interval(dynamics: ca.Function, dt: float,
     fx = dynamics(xs, us, ws)
     fj = ca.Function(f"{name}_f_jac", [xs, us, ws],
                      [fx, ca.jacobian(fx, xs), ca.jacobian(fx, us)])
-    x0, u, w = ca.SX.sym("x0", n), ca.SX.sym("u", m), ca.SX.sym("wind", k)
-    K0 = ca.SX.sym("K0", n, s * steps)
+    newton = _newton(fj, tb, h, n, m, k, f"{name}_{st.label}")
+    x0, u, w = ca.MX.sym("x0", n), ca.MX.sym("u", m), ca.MX.sym("wind", k)
+    K0 = ca.MX.sym("K0", n, s * steps)
     outs = {}
     for sens in (False, True):
-        x, A, B, Ks = x0, ca.SX.eye(n), ca.SX(n, m), []
+        x, A, B, Ks = x0, ca.MX.eye(n), ca.MX(n, m), []
         for j in range(steps):
-            x, Kj, Aj, Bj = _step(fj, tb, h, x, u, w, K0[:, j * s:(j + 1) * s],
+            x, Kj, Aj, Bj = _step(newton, tb, h, x, u, w, K0[:, j * s:(j + 1) * s],
                                   st.newton_iterations, sens)
             Ks.append(Kj)
             if Aj is not None and Bj is not None:
@@ -308,14 +325,14 @@ def collocation_interval(dynamics: ca.Function, dt: float,
         outs[sens] = (x, A, B, ca.horzcat(*Ks))
     value = ca.Function(f"{name}_{st.label}", [x0, u, w, K0], [outs[False][0], outs[False][3]],
                         ["x0", "u", "wind", "K0"], ["xf", "K"])
-    xf, A, B, K = outs[True]
-    jac = ca.Function(f"{name}_{st.label}_jac", [x0, u, w, K0], [xf, A, B, K],
+    jac = ca.Function(f"{name}_{st.label}_jac", [x0, u, w, K0], list(outs[True]),
                       ["x0", "u", "wind", "K0"], ["xf", "A", "B", "K"])
-    kp = ca.repmat(dynamics(x0, u, w), 1, s * steps)
-    init = ca.Function(f"{name}_{st.label}_init", [x0, u, w], [kp], ["x0", "u", "wind"], ["K0"])
-    cold = ca.Function(f"{name}_{st.label}_cold", [x0, u, w],
-                       [ca.substitute(outs[False][0], K0, kp)], ["x0", "u", "wind"], ["xf"])
+    init = ca.Function(f"{name}_{st.label}_init", [x0, u, w],
+                       [ca.repmat(dynamics(x0, u, w), 1, s * steps)], ["x0", "u", "wind"],
+                       ["K0"])
+    kp = init(x0, u, w)
+    cold = ca.Function(f"{name}_{st.label}_cold", [x0, u, w], [value(x0, u, w, kp)[0]],
+                       ["x0", "u", "wind"], ["xf"])
     cold_jac = ca.Function(f"{name}_{st.label}_cold_jac", [x0, u, w],
-                           ca.substitute([xf, A, B], [K0], [kp]),
-                           ["x0", "u", "wind"], ["xf", "A", "B"])
+                           list(jac(x0, u, w, kp))[:3], ["x0", "u", "wind"], ["xf", "A", "B"])
     return CollocationInterval(st, float(dt), value, jac, cold, cold_jac, init)

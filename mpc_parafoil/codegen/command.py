@@ -153,6 +153,9 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
             report = gen.check(lib, ctrl, args.steps, args.seed, valgrind=valgrind)
         else:
             report = gen_n.check(lib, ctrl, args.steps, args.seed, valgrind=valgrind)
+        from mpc_parafoil.codegen.onboard import arm_sizes
+
+        report.update(arm_sizes(lib))
         result = {**report, **result, "vehicle": vehicle, "settings": lib.settings}
         (out / "check.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
