@@ -20,7 +20,9 @@ estimated drop moves in the last bits). The two NMPC manifests (``library.json``
 re-recorded when the settings gained the implicit integrator's fields (``integrator``,
 ``integrator_steps``, ``newton_iterations``), which the manifest lists; their C is unchanged. The four drops were
 re-recorded when the air-relative planner replaced the earlier one (their plans changed on
-purpose; the libraries and the controller steps did not move).
+purpose; the libraries and the controller steps did not move). The three libraries' ``Makefile`` (the
+``arm`` target of the Cortex-M7 build) and the NMPC's ``pf_nmpc.h`` (it names the shooting
+interval) were re-recorded when those were added; the C sources and the steps did not move.
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 
