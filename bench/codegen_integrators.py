@@ -42,6 +42,7 @@ from machine import describe, emit, load_average  # bench/machine.py
 from mpc_parafoil import build_model, load_vehicle
 from mpc_parafoil.codegen import common
 from mpc_parafoil.codegen import nmpc as gen
+from mpc_parafoil.codegen.onboard import arm_sizes
 from mpc_parafoil.collocation import CollocationSettings, amplification
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.control.nmpc_settings import INTEGRATORS
@@ -82,6 +83,7 @@ def run(quick: bool, log: Any) -> dict[str, Any]:
             lib = gen.generate(mpc, Path(tmp) / key, "warg-2006")
             common.build(lib)
             report = gen.check(lib, mpc, steps, repeats=1, valgrind=False)
+            report.update(arm_sizes(lib))
             out[key] = {k: report[k] for k in KEEP if k in report}
             libs[key], rows[key] = lib, gen.sample_rows(mpc, steps)
         med: dict[str, list[float]] = {k: [] for k in libs}
