@@ -199,6 +199,11 @@ def test_command_check_prints_the_json(tmp_path: Path, capsys: pytest.CaptureFix
     assert result["controller"] == "lmpc" and result["settings"]["horizon"] == 8
     assert result["max_abs_diff"] <= C_TO_TWIN_TOL
     assert json.loads((out / "check.json").read_text())["steps"] == 30
+    # the Cortex-M7 build: its sizes, or a note that the cross compiler is missing
+    if result["arm_compiler"] is None:
+        assert "gcc-arm-none-eabi" in result["arm_note"] and result["arm_ram_bytes"] is None
+    else:
+        assert result["arm_text_bytes"] > 0 and result["arm_ram_bytes"] > 0
     # the compiler's warning lines themselves, not only their count
     for part in ("controller", "qp_solver"):
         lines = result["warnings"][part]
