@@ -41,9 +41,11 @@ accuracy. The whole linearization is one CasADi Function, compiled to C with
   ``SOLVED`` only if the KKT test already holds after the step, else ``SOLVED_INACCURATE`` (a
   usable, not converged, solution).
 * ``"sqp"``: steps until ``|d|_inf <= step_tol`` or both residuals ``<= kkt_tol``, each step
-  globalized by a backtracking filter line search (cost against infeasibility); ``MAX_ITER``
-  when the budget runs out first (a usable iterate, not reported optimal). Gauss-Newton
-  converges linearly on problems with large residuals (references the vehicle cannot follow).
+  globalized by a backtracking line search on the L1 exact penalty of the infeasibility
+  (:mod:`~mpc_parafoil.control.nmpc_solve`); ``MAX_ITER`` when the budget runs out first (a
+  usable iterate, not reported optimal). Gauss-Newton converges linearly on problems with
+  large residuals (references the vehicle cannot follow). The cold start of ``"rti"`` takes
+  full steps, as the generated C does.
 * ``"ipopt"``: ``nlpsol("ipopt")`` with the exact Hessian on the same NLP, as the reference.
 
 Residuals: ``primal_residual`` is ``max |defect|`` of the shooting constraints (initial value
@@ -73,8 +75,6 @@ from mpc_parafoil.control.base import (
     PathReference,
     SolveStatus,
     StepResult,
-    qp_status,
-    shift_plan,
 )
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
 from mpc_parafoil.control.nmpc_settings import (
@@ -83,6 +83,7 @@ from mpc_parafoil.control.nmpc_settings import (
     parameter_layout,
     stable_substeps,
 )
+from mpc_parafoil.control.nmpc_solve import NMPCIterations
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES, ParafoilModel
 from mpc_parafoil.performance import performance
@@ -95,8 +96,6 @@ __all__ = ["NMPCSettings", "NonlinearMPC", "PathStep", "parameter_layout", "stab
 Array = npt.NDArray[np.float64]
 NX, NU = len(STATE_NAMES), len(INPUT_NAMES)
 REG = 1e-9  # Levenberg-Marquardt term on the step, see _build
-H_MAX = 1.0  # SQP line search: largest infeasibility (L1 of defects and violations) accepted
-GAMMA = 1e-5  # SQP line search: sufficient-decrease margin of the filter test
 
 class PathStep:
     """The :class:`~mpc_parafoil.control.base.Controller` step of every NMPC (Python, the
@@ -119,7 +118,7 @@ class PathStep:
                           ref_tracks=reference.tracks, ds_ref=reference.ds_ref)
 
 
-class NonlinearMPC(PathStep):
+class NonlinearMPC(PathStep, NMPCIterations):
     """Multiple-shooting NMPC of the full model (see the module docstring).
 
     Parameters
@@ -557,142 +556,6 @@ class NonlinearMPC(PathStep):
         if self.settings.solver == "ipopt":
             return self._solve_ipopt(w, p, t0)
         return self._solve_sqp(w, p, t0, cold)
-
-    def _solve_sqp(self, w: Array, p: Array, t0: float, cold: bool = False) -> StepResult:
-        s = self.settings
-        # RTI: one iteration per call, except from a cold start (no previous solution), which
-        # iterates to convergence like SQP (the usual RTI initialization)
-        n_it = 1 if s.solver == "rti" and not cold else s.max_iter
-        status, qp_iters, info = SolveStatus.MAX_ITER, 0, {}
-        it = 0
-        prim = dual = cost = float("nan")
-        step = float("inf")
-        for it in range(1, n_it + 1):
-            outs = self._linearize(w, p)
-            f, _grad, g, c = outs[:4]
-            cost = float(f[0])
-            if not all(np.all(np.isfinite(v)) for v in outs):
-                # never hand non-finite data to OSQP (its factorization would be left broken)
-                return self._fallback(SolveStatus.FAILED, t0, it,
-                                      {"reason": "non-finite linearization"})
-            st, d, y, dual, n_qp, qp_info = self._qp_step(outs)
-            qp_iters += n_qp
-            if d is None or y is None:
-                return self._fallback(st, t0, it, {**qp_info, "qp_iterations": qp_iters})
-            if s.solver == "sqp":
-                if it == 1:
-                    filt: list[tuple[float, float]] = []
-                    h_max = max(H_MAX, 10.0 * self._infeasibility(g, c))
-                alpha = self._line_search(w, d, p, f, g, c, filt, h_max)
-            else:
-                alpha = 1.0
-            w = w + alpha * d
-            step = float(np.max(np.abs(d)))
-            prim = float(np.max(np.abs(self._defect(w, p))))
-            if not math.isfinite(prim):
-                return self._fallback(SolveStatus.FAILED, t0, it, {"reason": "non-finite step"})
-            self._y = y
-            if step <= s.step_tol or (prim <= s.kkt_tol and dual <= s.kkt_tol):
-                status = SolveStatus.SOLVED
-                break
-            if s.time_limit > 0 and time.perf_counter() - t0 > s.time_limit:
-                status = SolveStatus.TIME_LIMIT
-                break
-        if s.solver == "rti" and status is not SolveStatus.SOLVED:
-            status = SolveStatus.SOLVED_INACCURATE
-        info.update({"qp_iterations": qp_iters, "step_inf_norm": step, "solver": s.solver,
-                     "qp_solver": s.qp_solver, "cold_start": cold})
-        return self._accept(w, status, t0, it, cost, prim, dual, info)
-
-    def _qp_step(self, outs: list[Array]) -> tuple[SolveStatus, Array | None, Array | None,
-                                                    float, int, dict[str, Any]]:
-        """Solve the QP subproblem of the linearization ``outs``: ``(status, d, y, dual,
-        iterations, info)``, with ``dual`` the NLP's stationarity residual at the linearization
-        point with the QP's multipliers; ``d`` and ``y`` are ``None`` when the QP solver failed
-        (``status`` says why)."""
-        if self._cqp is not None:
-            r = self._cqp.solve(outs)
-            return (r.status, r.d, r.y, r.dual_residual, r.iterations,
-                    {"daqp_exitflag": r.exitflag})
-        _f, grad, g, c, Px, Ax = outs
-        self._qp.update(Px=Px, Ax=Ax, q=grad, l=np.concatenate([-g, self._cl - c]),
-                        u=np.concatenate([-g, self._cu - c]))
-        res = self._qp.solve(raise_error=False)
-        its = int(res.info.iter)
-        d = np.asarray(res.x, dtype=float) if res.x is not None else None
-        st = qp_status("osqp", res.info.status)
-        usable = st in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE)
-        if not usable or d is None or not np.all(np.isfinite(d)):
-            st = st if not usable else SolveStatus.FAILED
-            return st, None, None, float("nan"), its, {"osqp_status": res.info.status}
-        y = np.asarray(res.y, dtype=float)
-        self._A_csc.data[:] = Ax
-        dual = float(np.max(np.abs(grad + self._A_csc.T @ y)))
-        return SolveStatus.SOLVED, d, y, dual, its, {}
-
-    def _line_search(self, w: Array, d: Array, p: Array, f: Array, g: Array, c: Array,
-                     filt: list[tuple[float, float]], h_max: float) -> float:
-        """Backtracking filter line search (after Waechter and Biegler): a trial step is
-        acceptable when its infeasibility ``h`` (L1 of the defects and violations) stays below
-        ``h_max`` and, against the current iterate and every pair ``(f_j, h_j)`` of the filter
-        ``filt`` (the iterates of this solve), lowers ``h`` or the cost ``f`` by a small margin;
-        else the step is halved, up to 10 times (the shortest is then taken; the iteration
-        budget bounds the rest). The current iterate then joins the filter. Full Newton steps
-        that an L1 merit function rejects while the defects converge quadratically (the Maratos
-        effect) are taken, and the filter stops the cycling a one-point test allows."""
-        f0, h0 = float(f[0]), self._infeasibility(g, c)
-        pairs = [*filt, (f0, h0)]
-        alpha = 1.0
-        for _ in range(10):
-            ft, ht = self._merit_terms(w + alpha * d, p)
-            if math.isfinite(ft) and ht <= h_max and all(
-                    ht <= (1.0 - GAMMA) * hj or ft <= fj - GAMMA * hj for fj, hj in pairs):
-                break
-            alpha *= 0.5
-        filt.append((f0, h0))
-        return alpha
-
-    def _solve_ipopt(self, w: Array, p: Array, t0: float) -> StepResult:
-        try:
-            sol = self._ipopt(x0=w, p=p, lbg=self._lbg, ubg=self._ubg)
-        except RuntimeError as exc:
-            return self._fallback(SolveStatus.FAILED, t0, 0, {"ipopt_error": str(exc)})
-        stats = self._ipopt.stats()
-        it = int(stats.get("iter_count", 0))
-        wn = np.asarray(sol["x"], dtype=float).ravel()
-        lam = np.asarray(sol["lam_g"], dtype=float).ravel()
-        ret = stats.get("return_status", "")
-        ok = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-        if not np.all(np.isfinite(wn)) or ret not in ok:
-            st = {"Maximum_Iterations_Exceeded": SolveStatus.MAX_ITER,
-                  "Maximum_WallTime_Exceeded": SolveStatus.TIME_LIMIT,
-                  "Infeasible_Problem_Detected": SolveStatus.INFEASIBLE}.get(
-                      ret, SolveStatus.FAILED)
-            return self._fallback(st, t0, it, {"ipopt_status": ret})
-        f, grad, g, _c, _px, Ax = self._linearize(wn, p)  # the sparse data (IPOPT)
-        A = sp.csc_matrix((Ax, self._A_sp.row(), self._A_sp.colind()), shape=self._A_sp.shape)
-        dual = float(np.max(np.abs(grad + A.T @ lam)))
-        prim = float(np.max(np.abs(g)))
-        status = SolveStatus.SOLVED if ret == "Solve_Succeeded" else SolveStatus.SOLVED_INACCURATE
-        return self._accept(wn, status, t0, it, float(f[0]), prim, dual, {"ipopt_status": ret})
-
-    def _accept(self, w: Array, status: SolveStatus, t0: float, it: int, cost: float,
-                prim: float, dual: float, info: dict[str, Any]) -> StepResult:
-        N, iu = self.settings.horizon, self._iu
-        self._w = w
-        plan = w[iu:iu + NU * N].reshape(N, NU).copy()
-        self._plan = plan
-        return StepResult(u=plan[0].copy(), status=status, solve_time=time.perf_counter() - t0,
-                          iterations=it, cost=cost, primal_residual=prim, dual_residual=dual,
-                          plan=plan, predicted=w[:iu].reshape(N + 1, NX).copy(), info=info)
-
-    def _fallback(self, status: SolveStatus, t0: float, it: int, info: dict[str, Any]
-                  ) -> StepResult:
-        self.fallbacks += 1
-        self._w = self._y = None
-        self._plan, u, kind = shift_plan(self._plan, [self.settings.design_brake, 0.0])
-        return StepResult(u=u, status=status, fallback=kind, solve_time=time.perf_counter() - t0,
-                          iterations=it, plan=u[None, :].copy(), info=info)
 
     def use_osqp(self, solver: osqp.OSQP) -> None:
         """Solve the sparse QP (``qp_solver="osqp"``) with ``solver`` from now on, e.g. one set
