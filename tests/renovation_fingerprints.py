@@ -16,8 +16,8 @@ Entries were re-recorded since, each for a change of numbers made on purpose els
 ``nmpc_osqp/pf_nmpc.c`` (the generated OSQP path maps the inaccurate infeasibility statuses as
 the shared status map does) and the ``lmpc_light_realistic`` drop (the EKF's prediction with
 chained sub-step Jacobians, merged from the branch that made it: equal to rounding, so the
-estimated drop moves in the last bits). The two NMPC manifests (``library.json``) were re-
-recorded when the settings gained the implicit integrator's fields (``integrator``,
+estimated drop moves in the last bits). The two NMPC manifests (``library.json``) were
+re-recorded when the settings gained the implicit integrator's fields (``integrator``,
 ``integrator_steps``, ``newton_iterations``), which the manifest lists; their C is unchanged.
 The four drops were re-recorded when the air-relative planner replaced the earlier one (their
 plans changed on purpose; the libraries and the controller steps did not move). The three
