@@ -7,7 +7,8 @@ Run from the repository root::
     python bench/codegen_integrators.py --out result.json
 
 For the default NMPC (``NMPCSettings()``, warg-2006, N = 20, the condensed QP on DAQP) with
-only the shooting interval changed, ``rk4`` (the default sub-steps), ``radau2x1``,
+only the shooting interval changed, ``rk4`` (the default sub-steps), ``rk4x4`` (4 sub-steps),
+``radau2x1``,
 ``radau2x2`` and ``radau3x1`` (Radau IIA, stages x steps per interval, the default Newton
 iterations), the library is generated into a temporary folder, built (``-O2``) and checked
 (:func:`mpc_parafoil.codegen.nmpc.check`: the seeded closed-loop rows through C and the
@@ -50,8 +51,11 @@ from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.stiffness import rk4_growth
 from mpc_parafoil.trim import trim
 
-CASES = {"rk4": ("rk4", 1), "radau2x1": ("radau2", 1), "radau2x2": ("radau2", 2),
-         "radau3x1": ("radau3", 1)}
+CASES = {"rk4": ("rk4", 1, 0), "rk4x4": ("rk4", 1, 4), "radau2x1": ("radau2", 1, 0),
+         "radau2x2": ("radau2", 2, 0), "radau3x1": ("radau3", 1, 0)}
+"""label: (integrator, integrator_steps, substeps): the default RK4 (13 sub-steps by the 20 ms
+accuracy rule), RK4 with 4 sub-steps (stable: warg-2006's fastest mode allows 0.168 s), and the
+collocation intervals."""
 KEEP = ("max_abs_diff", "iterations_match", "c_iterations_mean", "code_bytes",
         "static_ram_bytes", "arm_text_bytes", "arm_ram_bytes", "arm_compiler",
         "alloc_calls_after_init", "python_step_us_median")
@@ -72,8 +76,8 @@ def run(quick: bool, log: Any) -> dict[str, Any]:
     """Generate, build, check and time every case; the JSON object."""
     steps, rounds, sequences = (40, 3, 8) if quick else (200, 7, 30)
     model = build_model(load_vehicle("warg-2006"), "rigid6")
-    mpcs = {k: NonlinearMPC(model, replace(NMPCSettings(), integrator=i, integrator_steps=m))
-            for k, (i, m) in CASES.items()}
+    mpcs = {k: NonlinearMPC(model, replace(NMPCSettings(), integrator=i, integrator_steps=m,
+                                           substeps=n)) for k, (i, m, n) in CASES.items()}
     lim = mpcs["rk4"].step_limit
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:

@@ -8,9 +8,9 @@ Run from the repository root::
 
 The default window drop (``DropScenario()``: warg-2006, released 60 m above and 120 m before
 the window, 3.66 m/s crosswind, perfect navigation) flown by the NMPC of ``NMPCSettings()``
-with only the shooting interval changed (``rk4``: the default sub-steps; ``radau<s>x<M>``:
-Radau IIA with ``s`` stages and ``M`` steps per interval, the default Newton iterations), in
-two conditions, seeds ``0 .. S-1``, the same drops for every integrator:
+with only the shooting interval changed (``rk4``: the default sub-steps, ``rk4x4``: 4 of them;
+``radau<s>x<M>``: Radau IIA with ``s`` stages and ``M`` steps per interval, the default Newton
+iterations), in two conditions, seeds ``0 .. S-1``, the same drops for every integrator:
 
 * ``calm``: no turbulence, a 5 m (1-sigma) release dispersion (``docs/drop_table.py``'s
   drops; without dispersion every calm seed is the same flight);
@@ -42,8 +42,9 @@ from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.montecarlo.stats import wilson_interval
 
-INTEGRATORS = {"rk4": ("rk4", 1), "radau2x1": ("radau2", 1), "radau2x2": ("radau2", 2),
-               "radau3x1": ("radau3", 1)}
+INTEGRATORS = {"rk4": ("rk4", 1, 0), "rk4x4": ("rk4", 1, 4), "radau2x1": ("radau2", 1, 0),
+               "radau2x2": ("radau2", 2, 0), "radau3x1": ("radau3", 1, 0)}
+"""label: (integrator, integrator_steps, substeps; 0: the automatic RK4 sub-steps)."""
 CONDITIONS = {"calm": {"turbulence": "none", "dispersion": 5.0},
               "light": {"turbulence": "light", "dispersion": 0.0}}
 
@@ -75,16 +76,20 @@ def _summary(rows: list[dict[str, Any]], refused: int) -> dict[str, Any]:
             if rows else None}
 
 
-def run(seeds: int, labels: list[str], log: Any) -> dict[str, Any]:
+def run(seeds: int, labels: list[str], log: Any, conditions: list[str] | None = None
+        ) -> dict[str, Any]:
     """Fly every drop; the JSON object."""
     model = build_model(load_vehicle("warg-2006"), "rigid6")
     envelope = GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
     out: dict[str, Any] = {}
     for cond, kw in CONDITIONS.items():
+        if conditions is not None and cond not in conditions:
+            continue
         out[cond] = {}
         for label in labels:
-            integ, steps = INTEGRATORS[label]
-            nmpc = replace(NMPCSettings(), integrator=integ, integrator_steps=steps)
+            integ, steps, sub = INTEGRATORS[label]
+            nmpc = replace(NMPCSettings(), integrator=integ, integrator_steps=steps,
+                           substeps=sub)
             rows, refused = [], 0
             for seed in range(seeds):
                 scenario = DropScenario(seed=seed, nmpc=nmpc, **kw)  # type: ignore[arg-type]
@@ -107,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10, help="seeds per condition (10)")
     parser.add_argument("--integrators", nargs="+", choices=list(INTEGRATORS),
                         default=list(INTEGRATORS), help="which integrators (all)")
+    parser.add_argument("--conditions", nargs="+", choices=list(CONDITIONS),
+                        default=list(CONDITIONS), help="which conditions (both)")
     parser.add_argument("--out", type=Path, help="also write the JSON to this file")
     args = parser.parse_args(argv)
 
@@ -119,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         "date_utc": datetime.now(UTC).isoformat(timespec="seconds"),
         "machine": {**describe(("casadi", "numpy")), "load_average_start": load_average()},
         "conditions": CONDITIONS, "seeds": args.seeds}
-    result["results"] = run(args.seeds, args.integrators, log)
+    result["results"] = run(args.seeds, args.integrators, log, args.conditions)
     result["machine"]["load_average_end"] = load_average()
     emit(result, args.out)
     return 0
