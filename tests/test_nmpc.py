@@ -255,8 +255,9 @@ def test_polishing_by_solver() -> None:
 
 
 def test_auto_substeps() -> None:
-    assert NMPCSettings().n_substeps == 13
-    assert NMPCSettings(dt=1.0).n_substeps == 50
+    """The accuracy rule: sub-steps of at most 62.5 ms (docs/codegen.md, "The default")."""
+    assert NMPCSettings().n_substeps == 4
+    assert NMPCSettings(dt=1.0).n_substeps == 16
     assert NMPCSettings(dt=0.25, substeps=11).n_substeps == 11
 
 
@@ -265,10 +266,11 @@ def _limit(step: float) -> StepLimit:
 
 
 def test_substeps_follow_the_model_stability_limit() -> None:
-    """Automatic: 0.02 s sub-steps unless 85 % of the model's RK4 limit is finer; set: refused
+    """Automatic: 62.5 ms sub-steps unless 85 % of the model's RK4 limit is finer; set: refused
     past the limit, with the count that would do."""
-    assert stable_substeps(NMPCSettings(), _limit(0.0233)) == 13  # warg-2006
-    assert stable_substeps(NMPCSettings(), _limit(0.268)) == 13  # snowflake: accuracy rules
+    assert stable_substeps(NMPCSettings(), _limit(0.0233)) == 13  # warg-2006-seed-inertia
+    assert stable_substeps(NMPCSettings(), _limit(0.168)) == 4  # warg-2006: accuracy rules
+    assert stable_substeps(NMPCSettings(), _limit(0.06)) == 5  # 0.25 / (0.85 * 0.06) = 4.9
     assert stable_substeps(NMPCSettings(), _limit(0.000997)) == 296  # seed6 verbatim
     assert stable_substeps(NMPCSettings(substeps=2), _limit(0.268)) == 2
     assert stable_substeps(NMPCSettings(substeps=11), _limit(0.0233)) == 11
@@ -292,7 +294,7 @@ def test_unstable_substeps_refused_for_the_model(rigid6: ParafoilModel) -> None:
         NonlinearMPC(rigid6, NMPCSettings(substeps=1, compile=False))
     assert NonlinearMPC(rigid6, NMPCSettings(substeps=2, compile=False)).substeps == 2
     c = NonlinearMPC(stiff, NMPCSettings(dt=DT, horizon=N, compile=False))
-    assert c.substeps == NMPCSettings().n_substeps == 13
+    assert c.substeps == 13 > NMPCSettings().n_substeps  # stability rules, not accuracy
     assert c.step_limit.step == pytest.approx(0.02333, rel=1e-3)
     assert rk4_growth(0.025 * c.step_limit.eigenvalue) == pytest.approx(1.343, abs=1e-3)
     assert rk4_growth(DT / c.substeps * c.step_limit.eigenvalue) < 0.5

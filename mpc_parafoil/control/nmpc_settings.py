@@ -21,7 +21,9 @@ __all__ = ["INTEGRATORS", "PARAMETERS", "NMPCSettings", "parameter_layout", "sta
 
 NX, NU = len(STATE_NAMES), len(INPUT_NAMES)
 MAX_HORIZON = 200  # intervals (50 s at 0.25 s): the condensing is O(N^2), the codegen larger
-AUTO_SUBSTEP = 0.02  # s: sub-step used when substeps = 0 (automatic), unless the model needs less
+AUTO_SUBSTEP = 0.0625  # s: sub-step when substeps = 0 (automatic), unless the model needs less
+# (4 at 0.25 s: 4 mm median, 26 mm max position error over the 5 s horizon on warg-2006, the C
+# step half of 13 sub-steps' with the same flights; bench/codegen_integrators.py, docs/codegen.md)
 AUTO_MARGIN = 0.85  # automatic sub-steps: at most this fraction of the model's RK4 stability limit
 Solver = Literal["rti", "sqp", "ipopt"]
 INTEGRATORS: dict[str, int] = {"rk4": 0, "radau2": 2, "radau3": 3}  # name: collocation stages
@@ -54,13 +56,13 @@ class NMPCSettings:
     horizon : int
         Number of intervals N.
     substeps : int
-        RK4 sub-steps per interval; 0 (default) picks ``ceil(dt / 0.02 s)`` (13 at 0.25 s), or
-        more where the model is stiffer: at most 85 % of its RK4 stability limit. The
+        RK4 sub-steps per interval; 0 (default) picks ``ceil(dt / 0.0625 s)`` (4 at 0.25 s),
+        or more where the model is stiffer: at most 85 % of its RK4 stability limit. The
         controller computes that limit from the modes of the model's trims in the brake box
         (:func:`~mpc_parafoil.stiffness.rk4_step_limit`; for warg-2006 the roll-yaw mode,
         16.7 1/s in the tightest turn without symmetric brake, limits the step to 0.168 s, for
-        ``warg-2006-seed-inertia`` its 119 1/s yaw damping to 23.3 ms) and rejects a set value
-        beyond it. Used by ``integrator="rk4"`` only.
+        ``warg-2006-seed-inertia`` its 119 1/s yaw damping to 23.3 ms, which asks for 13) and
+        rejects a set value beyond it. Used by ``integrator="rk4"`` only.
     integrator : {"rk4", "radau2", "radau3"}
         The shooting interval: ``rk4`` (default) the RK4 sub-steps above with exact
         sensitivities; ``radau2`` / ``radau3`` Radau IIA collocation with 2 / 3 stages
@@ -233,7 +235,7 @@ class NMPCSettings:
 
     @property
     def n_substeps(self) -> int:
-        """RK4 sub-steps per interval as set, or by the automatic rule ``ceil(dt / 0.02 s)``
+        """RK4 sub-steps per interval as set, or by the automatic rule ``ceil(dt / 0.0625 s)``
         (the controller takes more where the model's stability limit asks for them:
         :attr:`NonlinearMPC.substeps`)."""
         return self.substeps or max(1, math.ceil(self.dt / AUTO_SUBSTEP - 1e-9))
@@ -251,7 +253,7 @@ def stable_substeps(settings: NMPCSettings, limit: StepLimit, vehicle: str = "th
                     ) -> int:
     """RK4 sub-steps per interval for ``settings`` on a model with the stability ``limit``.
 
-    Automatic (``substeps = 0``): the finer of ``ceil(dt / 0.02 s)`` and
+    Automatic (``substeps = 0``): the finer of ``ceil(dt / 0.0625 s)`` and
     ``ceil(dt / (0.85 limit.step))``. Set: checked against the limit.
 
     Raises
