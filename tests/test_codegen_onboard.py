@@ -3,13 +3,15 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
 
-from mpc_parafoil.codegen import common, onboard
+from mpc_parafoil import cli
+from mpc_parafoil.codegen import command, common, onboard
 from mpc_parafoil.codegen import lmpc as gen
 from mpc_parafoil.control.lmpc import LinearMPC
 from mpc_parafoil.model import ParafoilModel
@@ -50,3 +52,25 @@ def test_cortex_m7_build_of_the_linear_mpc(rigid6: ParafoilModel, tmp_path: Path
     assert "Tag_CPU_arch: v7E-M" in attrs
     assert "Tag_ABI_VFP_args: VFP registers" in attrs
     assert "FPv5" in attrs
+
+
+@pytest.mark.cc
+@pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
+                    reason="needs gcc and make")
+def test_check_reports_a_failed_cross_build_and_keeps_the_host_figures(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    def broken(lib: common.GeneratedLibrary) -> dict[str, object]:
+        raise common.CodegenError("make arm: expected exit code 0, got 2: no such target")
+
+    monkeypatch.setattr(onboard, "arm_sizes", broken)
+    settings = tmp_path / "s.toml"
+    settings.write_text("[lmpc]\nhorizon = 6\n")
+    argv = ["codegen", "lmpc", "--settings", str(settings), "--out", str(tmp_path / "gen"),
+            "--check", "--steps", "5", "--no-valgrind"]
+    args = cli.build_parser().parse_args(argv)
+    assert command.run(args) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["arm_compiler"] is None and result["arm_ram_bytes"] is None
+    assert result["arm_note"].startswith("Cortex-M7 build failed: make arm")
+    assert result["code_bytes"] > 0 and result["static_ram_bytes"] > 0

@@ -155,7 +155,11 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
             report = gen_n.check(lib, ctrl, args.steps, args.seed, valgrind=valgrind)
         from mpc_parafoil.codegen.onboard import arm_sizes
 
-        report.update(arm_sizes(lib))
+        try:
+            report.update(arm_sizes(lib))
+        except common.CodegenError as exc:  # the host check stands; say why there is no M7 size
+            report.update({"arm_compiler": None, "arm_text_bytes": None, "arm_ram_bytes": None,
+                           "arm_note": f"Cortex-M7 build failed: {' '.join(str(exc).split())}"})
         result = {**report, **result, "vehicle": vehicle, "settings": lib.settings}
         (out / "check.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
