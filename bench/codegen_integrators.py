@@ -7,15 +7,14 @@ Run from the repository root::
     python bench/codegen_integrators.py --out result.json
 
 For the default NMPC (``NMPCSettings()``, warg-2006, N = 20, the condensed QP on DAQP) with
-only the shooting interval changed, ``rk4`` (the default sub-steps), ``rk4x4`` (4 sub-steps),
-``radau2x1``,
-``radau2x2`` and ``radau3x1`` (Radau IIA, stages x steps per interval, the default Newton
-iterations), the library is generated into a temporary folder, built (``-O2``) and checked
-(:func:`mpc_parafoil.codegen.nmpc.check`: the seeded closed-loop rows through C and the
-Python twin, no valgrind). The step times are then taken in rounds that visit every library
-in turn (one run of the rows each), so that the machine's load hits all alike: the median
-over the rounds of each round's median and 99th percentile of the thread CPU time per step,
-and their ratios to ``rk4``'s.
+only the shooting interval changed, ``rk4`` (13 sub-steps), ``rk4x4`` (4, the default),
+``radau2x1``, ``radau2x2`` and ``radau3x1`` (Radau IIA, stages x steps per interval, the
+default Newton iterations), the library is generated into a temporary folder, built (``-O2``)
+and checked (:func:`mpc_parafoil.codegen.nmpc.check`: the seeded closed-loop rows through C and
+the Python twin, no valgrind). The step times are then taken in rounds that visit every library
+in turn (one run of the rows each), so that the machine's load hits all alike: the median over
+the rounds of each round's median and 99th percentile of the thread CPU time per step, and
+their ratios to ``rk4``'s.
 
 Beside the C: the largest position error over the 5 s horizon of the controller's own
 interval function against a 250-sub-step RK4 reference on the seeded brake sequences of
@@ -51,11 +50,11 @@ from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.stiffness import rk4_growth
 from mpc_parafoil.trim import trim
 
-CASES = {"rk4": ("rk4", 1, 0), "rk4x4": ("rk4", 1, 4), "radau2x1": ("radau2", 1, 0),
+CASES = {"rk4": ("rk4", 1, 13), "rk4x4": ("rk4", 1, 4), "radau2x1": ("radau2", 1, 0),
          "radau2x2": ("radau2", 2, 0), "radau3x1": ("radau3", 1, 0)}
-"""label: (integrator, integrator_steps, substeps): the default RK4 (13 sub-steps by the 20 ms
-accuracy rule), RK4 with 4 sub-steps (stable: warg-2006's fastest mode allows 0.168 s), and the
-collocation intervals."""
+"""label: (integrator, integrator_steps, substeps): RK4 with 13 sub-steps (the earlier default,
+by a 20 ms accuracy rule; the reference of the ratios), with 4 (the default on warg-2006, the
+62.5 ms rule; stable: its fastest mode allows 0.168 s), and the collocation intervals."""
 KEEP = ("max_abs_diff", "iterations_match", "c_iterations_mean", "code_bytes",
         "static_ram_bytes", "arm_text_bytes", "arm_ram_bytes", "arm_compiler",
         "alloc_calls_after_init", "python_step_us_median")

@@ -8,7 +8,7 @@ Run from the repository root::
 
 The default window drop (``DropScenario()``: warg-2006, released 60 m above and 120 m before
 the window, 3.66 m/s crosswind, perfect navigation) flown by the NMPC of ``NMPCSettings()``
-with only the shooting interval changed (``rk4``: the default sub-steps, ``rk4x4``: 4 of them;
+with only the shooting interval changed (``rk4x13``, ``rk4x4``: 13 or 4 RK4 sub-steps;
 ``radau<s>x<M>``: Radau IIA with ``s`` stages and ``M`` steps per interval, the default Newton
 iterations), in two conditions, seeds ``0 .. S-1``, the same drops for every integrator:
 
@@ -42,9 +42,10 @@ from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.montecarlo.stats import wilson_interval
 
-INTEGRATORS = {"rk4": ("rk4", 1, 0), "rk4x4": ("rk4", 1, 4), "radau2x1": ("radau2", 1, 0),
+INTEGRATORS = {"rk4x13": ("rk4", 1, 13), "rk4x4": ("rk4", 1, 4), "radau2x1": ("radau2", 1, 0),
                "radau2x2": ("radau2", 2, 0), "radau3x1": ("radau3", 1, 0)}
-"""label: (integrator, integrator_steps, substeps; 0: the automatic RK4 sub-steps)."""
+"""label: (integrator, integrator_steps, substeps): RK4 with 13 sub-steps (the earlier default,
+the 20 ms rule) and 4 (the default on warg-2006, the 62.5 ms rule), the collocation intervals."""
 CONDITIONS = {"calm": {"turbulence": "none", "dispersion": 5.0},
               "light": {"turbulence": "light", "dispersion": 0.0}}
 
