@@ -50,6 +50,8 @@ class NMPCIterations:
     _P_sp: ca.Sparsity
     _P_csc: sp.csc_matrix | None = None
     _iu: int
+    _cl: Array
+    _cu: Array
     _ipopt: Any
     _lbg: Array
     _ubg: Array
