@@ -45,6 +45,7 @@ from mpc_parafoil.guidance.reference import (
     heading_reference,
     position_reference,
 )
+from mpc_parafoil.guidance.turn_budget import TurnBudget
 from mpc_parafoil.linearize import wind_axes_state
 from mpc_parafoil.model import STATE_NAMES, ParafoilModel
 from mpc_parafoil.navigation import Estimate
@@ -63,6 +64,17 @@ def _references(heading_ref: float, estimate: Estimate, cmd: LookaheadCommand,
     return {"heading_ref": heading_ref, "heading": float(estimate.x[PSI]),
             "cross_track": cmd.cross_track, "altitude_error": cmd.altitude_error,
             "along": cmd.along, **extra}
+
+
+def _turn_cap(model: ParafoilModel, budget: TurnBudget | None, design_brake: float) -> float:
+    """The most a heading reference may ask, rad/s: the shared budget's ``controller_rate``,
+    or without one the same rule, 0.8 of the steady full-aileron turn rate at the design brake
+    (:class:`~mpc_parafoil.guidance.turn_budget.TurnBudget`'s defaults)."""
+    if budget is not None:
+        if not isinstance(budget, TurnBudget):
+            raise GuidanceError(f"budget: expected a TurnBudget, got {type(budget).__name__}")
+        return budget.controller_rate
+    return 0.8 * abs(performance(model).trim(design_brake, 1.0).turn_rate)
 
 
 def _hold(u: Array, reason: str) -> AutopilotOutput:
@@ -147,6 +159,9 @@ class MPCAutopilot:
         ``energy``: the symmetric brake is set for the ground glide ratio that ends the remaining
         path at its end altitude (from the glide polar and the wind triangle on the current
         track), trimmed by the PI loop; ``path``: the PI loop on the altitude error alone.
+    budget : TurnBudget, optional
+        The turn-rate budget the plan was made with: the heading reference never asks more
+        than its ``controller_rate`` (default: the same rule at the MPC's design brake).
     """
 
     name = "lmpc"
@@ -160,6 +175,7 @@ class MPCAutopilot:
         lookahead: LookaheadSettings | None = None,
         reference_method: str = "pursuit",
         glide_mode: str = "energy",
+        budget: TurnBudget | None = None,
     ) -> None:
         if glide_mode not in ("energy", "path"):
             raise GuidanceError(f"glide_mode: expected 'energy' or 'path', got {glide_mode!r}")
@@ -179,8 +195,7 @@ class MPCAutopilot:
         self.glide = GlideSlopeHold(glide)
         self.lookahead = lookahead or LookaheadSettings()
         self.reference_method = reference_method
-        turns = abs(performance(model).trim(s.design_brake, 1.0).turn_rate)
-        self.max_turn_rate = 0.8 * turns
+        self.max_turn_rate = _turn_cap(model, budget, s.design_brake)
         self._u_prev = np.array([s.design_brake, 0.0])
 
     def _guidance(self, estimate: Estimate, airspeed: float
@@ -348,20 +363,24 @@ class NMPCAutopilot:
         NMPC settings (its ``dt`` is the autopilot's rate).
     lookahead : LookaheadSettings, optional
         Lookahead used for the references and the path errors.
+    budget : TurnBudget, optional
+        The plan's turn-rate budget: the heading reference never asks more than its
+        ``controller_rate`` (default: the same rule at ``delta_s = 0.5``).
     """
 
     name = "nmpc"
 
     def __init__(self, model: ParafoilModel, path: PathDatabase,
                  settings: NMPCSettings | None = None,
-                 lookahead: LookaheadSettings | None = None) -> None:
+                 lookahead: LookaheadSettings | None = None,
+                 budget: TurnBudget | None = None) -> None:
         self.path = path
         self.nmpc = NonlinearMPC(model, settings)
         self.dt = self.nmpc.settings.dt
         self.lookahead = lookahead or LookaheadSettings()
         self.speed = _SpeedTable(model)
         self.horizontal_airspeed = self.speed(0.5)
-        self.max_turn_rate = 0.8 * abs(performance(model).trim(0.5, 1.0).turn_rate)
+        self.max_turn_rate = _turn_cap(model, budget, 0.5)
         self._u_prev = np.array([0.5, 0.0])
 
     def reset(self) -> None:

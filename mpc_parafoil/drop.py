@@ -250,9 +250,9 @@ def run_drop(scenario: DropScenario, controller: Controller = "lmpc",
     x0 = release_state(altitude=p0[2], heading_deg=math.degrees(heading), wind=wind)
     x0[0], x0[1] = p0[0], p0[1]
     if controller == "lmpc":
-        autopilot: Any = MPCAutopilot(model, planned.path, s.lmpc)
+        autopilot: Any = MPCAutopilot(model, planned.path, s.lmpc, budget=planned.budget)
     elif controller == "nmpc":
-        autopilot = NMPCAutopilot(model, planned.path, s.nmpc)
+        autopilot = NMPCAutopilot(model, planned.path, s.nmpc, budget=planned.budget)
     else:
         autopilot = PolePlacementAutopilot(model, planned.path, s.pole_placement)
     replanner = Replanner(s.planner, envelope, target, planned.budget) if s.replan else None

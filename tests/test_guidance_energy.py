@@ -161,3 +161,22 @@ def test_rate_limit_and_freeze(vehicle: dict[str, Any], default_plan: Any) -> No
     assert end[2] - default_plan.path.bottom < rp.settings.freeze_height
     assert rp.update(30.0, end, 0.0, wind, default_plan, s_end) is default_plan
     assert rp.events == []
+
+
+def test_autopilots_cap_their_references_at_the_plans_budget(
+        vehicle: dict[str, Any], default_plan: Any) -> None:
+    """One turn-rate budget: the heading references of the MPCs ask at most the plan's
+    ``controller_rate``, and without a budget the same rule at the design brake."""
+    from dataclasses import replace
+
+    from mpc_parafoil.autopilot import MPCAutopilot, NMPCAutopilot
+
+    model = build_model(load_vehicle("warg-2006"), "rigid6")
+    tight = replace(default_plan.budget, fraction=0.5)
+    for cls in (MPCAutopilot, NMPCAutopilot):
+        assert cls(model, default_plan.path, budget=tight).max_turn_rate == pytest.approx(
+            tight.controller_rate, rel=1e-15)
+        assert cls(model, default_plan.path).max_turn_rate == pytest.approx(
+            default_plan.budget.controller_rate, rel=1e-12)
+        with pytest.raises(GuidanceError, match="budget: expected a TurnBudget"):
+            cls(model, default_plan.path, budget=1.0)  # type: ignore[arg-type]
