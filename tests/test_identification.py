@@ -360,3 +360,23 @@ def test_cli_choices_are_the_library_s() -> None:
     from mpc_parafoil.maneuver_command import MANEUVER_NAMES
 
     assert tuple(WIND_MODELS) == WIND_CHOICES and tuple(MANEUVERS) == MANEUVER_NAMES
+
+
+@pytest.mark.slow
+def test_light_turbulence_keeps_the_yaw_coefficients_within_ten_percent(base, truth) -> None:
+    """60 s of doublets in light Dryden turbulence, default sensors, a segment wind: the yaw
+    coefficients within the issue's 10 %, every estimate inside 3 corrected standard
+    deviations (the drag and brake-lift ones are not within 10 %: docs/identification.md)."""
+    from mpc_parafoil.wind import wind_from_spec
+
+    wind = wind_from_spec(speed=3.0, from_deg=250.0, turbulence="light", seed=2, dt=0.02,
+                          airspeed=7.0, duration=61.0, release_altitude=250.0, sink_rate=2.0)
+    log, _ = simulate_log(truth[0], lambda t: maneuver_commands(Maneuver("doublets"), t), 60.0,
+                          dt=0.02, wind=wind, sensors=SensorSuite.default(2), altitude=250.0)
+    res = identify([log], base, NAMES, IdentifySettings(wind="segment"))
+    assert res.status == "converged"
+    for e, want in zip(res.estimates, truth[1], strict=True):
+        assert abs(e.value - want) <= 3.0 * e.std_corrected, (e.name, e.value, want)
+        assert e.std_corrected > e.std  # the gust response is not white
+        if e.name in ("Cn_r", "Cn_da"):
+            assert abs(e.value - want) <= 0.10 * abs(want), (e.name, e.value, want)
