@@ -140,9 +140,17 @@ class SegmentRunner:
             args.append(ca.DM(np.hstack([np.eye(NZ), np.zeros((NZ, self.nd - NZ))])))
         args += [ca.DM(cmd.T), ca.DM(dt.reshape(1, -1)), ca.DM(theta), ca.DM(wind)]
         out = f.call(args)
-        z = np.asarray(out[0]).T
+        z = _array(out[0]).T
         if not sens:
-            return SegmentOutput(y=np.asarray(out[1]).T, z=z, dy=None, s_end=None)
-        y = np.asarray(out[2]).T
-        dy = np.asarray(out[3]).reshape(NY, length, self.nd).transpose(1, 0, 2)
-        return SegmentOutput(y=y, z=z, dy=dy, s_end=np.asarray(out[1]))
+            return SegmentOutput(y=_array(out[1]).T, z=z, dy=None, s_end=None)
+        y = _array(out[2]).T
+        dy = _array(out[3]).reshape(NY, length, self.nd).transpose(1, 0, 2)
+        return SegmentOutput(y=y, z=z, dy=dy, s_end=_array(out[1]))
+
+
+def _array(m: ca.DM) -> Array:
+    """``np.asarray(m)``, a third faster for the dense outputs of the segment Functions (their
+    column-major nonzeros read straight into numpy)."""
+    if not m.is_dense():
+        return np.asarray(m)
+    return np.fromiter(m.nonzeros(), float, m.numel()).reshape(m.size2(), m.size1()).T
