@@ -254,6 +254,9 @@ PLANNER = Spec(PlannerSettings, GuidanceError, {
     "polygon_sides": integer(8, 720), "max_loops": integer(0, 1000), "calm_wind": nonneg(),
     "min_replan_interval": nonneg(), "wind_change": pos(), "max_deviation": pos(),
     "freeze_height": nonneg(),
+    "authority_tolerance": num(_floats(1e-3, 1.0),
+                               st.one_of(_below(0.0, inclusive=True), _above(1.0))),
+    "replan_final_length": pos(), "wind_time_constant": pos(),
 })
 
 DROP = Spec(DropScenario, GuidanceError, {
