@@ -15,7 +15,7 @@ facade plane and what explains the vertical one:
 * ``replans`` / ``replans_failed``: re-plans made and attempted in vain (with the commonest
   reason they failed).
 
-    python docs/guidance_error.py [N] [--turbulence light] [--controller lmpc]
+    python docs/guidance_error.py [N] [--turbulence light] [--controller lmpc] [--no-replan]
 
 prints one JSON object (rows and the summary: the correlation of the vertical error with the
 final's gust, the share of drops that entered the final beyond the band, the medians).
@@ -39,9 +39,9 @@ from mpc_parafoil.performance import performance
 from mpc_parafoil.vehicle import load_vehicle
 
 
-def _row(seed: int, turbulence: str, controller: str, model, envelope) -> dict:
-    r = run_drop(DropScenario(seed=seed, turbulence=turbulence), controller, model=model,
-                 envelope=envelope)
+def _row(seed: int, turbulence: str, controller: str, model, envelope, replan: bool) -> dict:
+    r = run_drop(DropScenario(seed=seed, turbulence=turbulence, replan=replan), controller,
+                 model=model, envelope=envelope)
     log, plan = r.log, r.plan
     # the plan flown last: the final entry of the release plan is where the final starts unless
     # a re-plan moved it; the final's start is taken as the moment the vehicle passes the
@@ -80,11 +80,13 @@ def main(argv: list[str]) -> None:
     ap.add_argument("n", nargs="?", type=int, default=16)
     ap.add_argument("--turbulence", default="light")
     ap.add_argument("--controller", default="lmpc")
+    ap.add_argument("--no-replan", action="store_true", help="fly the release plan only")
     a = ap.parse_args(argv)
     model = build_model(load_vehicle("warg-2006"), "rigid6")
     perf = performance(model)
     envelope = GlideEnvelope.from_polar(perf.polar(), perf.turns)
-    rows = [_row(k, a.turbulence, a.controller, model, envelope) for k in range(a.n)]
+    rows = [_row(k, a.turbulence, a.controller, model, envelope, not a.no_replan)
+            for k in range(a.n)]
     v = np.array([r["vertical_m"] for r in rows], dtype=float)
     g = np.array([r["gust_final_m"] for r in rows])
     ex = np.array([r["excess_at_final_m"] for r in rows])
@@ -92,6 +94,7 @@ def main(argv: list[str]) -> None:
     ok = np.isfinite(v)
     summary = {
         "n": a.n, "turbulence": a.turbulence, "controller": a.controller,
+        "replan": not a.no_replan,
         "median_abs_vertical_m": float(np.median(np.abs(v[ok]))),
         "median_abs_lateral_m": float(np.nanmedian(np.abs([r["lateral_m"] for r in rows]))),
         "corr_vertical_gust_final": float(np.corrcoef(v[ok], g[ok])[0, 1]),
