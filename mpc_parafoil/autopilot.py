@@ -440,8 +440,8 @@ class NMPCAutopilot:
 class ReplanningAutopilot:
     """Any autopilot with in-flight re-planning: every ``every`` seconds the
     :class:`~mpc_parafoil.guidance.planner.Replanner` checks the estimate against the plan
-    (mean-wind change, deviation, the brake authority left, reachability; rate-limited,
-    frozen at the very end) and, when it makes a new plan, the inner autopilot flies the new
+    (mean-wind change, deviation, the brake authority left; rate-limited, frozen at the very
+    end) and, when it makes a new plan, the inner autopilot flies the new
     path from then on. The re-planner is given the horizontal mean wind
     (:class:`~mpc_parafoil.guidance.mean_wind.MeanWindEstimator` of the navigation's wind,
     which with perfect navigation is the true air data), never the gust.
@@ -470,9 +470,9 @@ class ReplanningAutopilot:
         self._first = plan
         self._wind_settings = (MeanWindSettings(replanner.settings.wind_time_constant)
                                if mean_wind is None else mean_wind)
-        self.reset_state()
+        self._restart()
 
-    def reset_state(self) -> None:
+    def _restart(self) -> None:
         self.plan = self._first
         self._next = 0.0
         self._along: float | None = None
@@ -481,7 +481,7 @@ class ReplanningAutopilot:
     def reset(self) -> None:
         """Back to the release plan."""
         self.inner.reset()
-        self.reset_state()
+        self._restart()
         self.inner.path = self._first.path
 
     def step(self, t: float, estimate: Estimate) -> AutopilotOutput:

@@ -20,6 +20,7 @@ from mpc_parafoil.guidance._common import Array, _vec3
 from mpc_parafoil.guidance.approach import aim_point
 from mpc_parafoil.guidance.energy import energy_state
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
+from mpc_parafoil.guidance.geometry import path_geometry
 from mpc_parafoil.guidance.plan import Plan
 from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.planning import plan
@@ -120,7 +121,6 @@ class Replanner:
             energy is not checked.
         """
         s, p, w = self.settings, _vec3("estimate_position", estimate_position), _vec3("wind", wind)
-        w = np.array([w[0], w[1], 0.0])
         dw = float(np.hypot(*(w[:2] - current_plan.wind[:2])))
         if dw > s.wind_change:
             return f"wind changed by {dw:.2f} m/s"
@@ -128,9 +128,7 @@ class Replanner:
         if along is None:
             dev, where = float(np.hypot(*(p[:2] - path.point_at(p[2])[:2]))), "at this altitude"
         else:  # off the track, whatever the height (the height is the energy's business)
-            lengths = path.segment_lengths()
-            cum = np.concatenate([[0.0], np.cumsum(lengths)])
-            q = [np.interp(along, cum, path.waypoints[:, k]) for k in (0, 1)]
+            q = path_geometry(path).point_at_along(along)
             dev, where = float(np.hypot(p[0] - q[0], p[1] - q[1])), "here"
         if dev > s.max_deviation:
             return f"{dev:.1f} m from the path {where}"
@@ -147,12 +145,11 @@ class Replanner:
         ``authority_tolerance`` of what the plan itself needs there (the plan's schedule at its
         own altitude), clipped to [0, 1]; on the final (``along`` past its entry), [0, 1]."""
         path, tol = current_plan.path, self.settings.authority_tolerance
-        lengths = path.segment_lengths()
-        s = float(np.clip(along, 0.0, lengths.sum()))
-        if s >= float(lengths[:current_plan.legs[-1].first_segment].sum()):
+        geo = path_geometry(path)
+        s = float(np.clip(along, 0.0, geo.length))
+        if s >= float(geo.cumulative[current_plan.legs[-1].first_segment]):
             return 0.0, 1.0
-        own = float(np.interp(s, np.concatenate([[0.0], np.cumsum(lengths)]),
-                              path.waypoints[:, 2]))
+        own = float(geo.point_at_along(s)[2])
         f0 = energy_state(path, s, own, self.envelope, wind).authority
         return max(f0 - tol, 0.0), min(f0 + tol, 1.0)
 
@@ -175,9 +172,7 @@ class Replanner:
         swings with the gusts and the turns' oscillation), else ``heading``."""
         if along is None or not math.isfinite(current_plan.airspeed):
             return float(heading)
-        lengths = current_plan.path.segment_lengths()
-        k = int(np.searchsorted(np.cumsum(lengths), along, side="right"))
-        chi = float(current_plan.path.segment_tracks()[min(k, lengths.size - 1)])
+        chi = path_geometry(current_plan.path).track_at_along(along)
         try:
             return wind_triangle(chi, wind, current_plan.airspeed)[0]
         except GuidanceError:
@@ -236,9 +231,8 @@ class Replanner:
             self.events.append(ReplanEvent(float(t), why, False, str(exc)))
             return current_plan
         if along is not None and why.startswith("brake authority"):
-            w0 = np.array([w[0], w[1], 0.0])
-            old = energy_state(current_plan.path, along, p[2], self.envelope, w0).authority
-            got = energy_state(new.path, 0.0, p[2], self.envelope, w0).authority
+            old = energy_state(current_plan.path, along, p[2], self.envelope, w).authority
+            got = energy_state(new.path, 0.0, p[2], self.envelope, w).authority
             if abs(got - 0.5) >= abs(old - 0.5):
                 self.events.append(ReplanEvent(float(t), why, False,
                                                f"no plan nearer the middle (best {got:.2f})"))
