@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -48,6 +47,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 from machine import describe, emit, load_average  # bench/machine.py
+from timing import dense, native_timer  # bench/timing.py
 
 from mpc_parafoil import build_model, load_vehicle
 from mpc_parafoil.collocation import (
@@ -60,7 +60,6 @@ from mpc_parafoil.collocation import (
 )
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.integrators import rk4_step
-from mpc_parafoil.jit import native
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.stiffness import rk4_growth, rk4_step_limit
 from mpc_parafoil.trim import trim
@@ -79,30 +78,10 @@ DIVERGED_M = 1.0  # a sequence whose position error exceeds this (or is not fini
 SEED = 0
 
 
-def _dense(f: ca.Function) -> ca.Function:
-    """``f`` with dense outputs (what :func:`mpc_parafoil.jit.native` calls)."""
-    args = f.mx_in()
-    return ca.Function(f.name() + "_dense", args, [ca.densify(o) for o in f.call(args)])
-
-
 def _timer(f: ca.Function, inputs: list[np.ndarray]) -> Any:
     """A callable timing ``calls`` calls of ``f`` compiled with ``-O2``: their times, us."""
-    fd = _dense(f)
-    nf = native(fd)
-    inputs = [np.ascontiguousarray(a, dtype=float).ravel(order="F") for a in inputs]
-    outs = [np.zeros(int(fd.nnz_out(i))) for i in range(fd.n_out())]
-    for _ in range(10):
-        nf(inputs, outs)
-
-    def batch(calls: int) -> list[float]:
-        times = []
-        for _ in range(calls):
-            t0 = time.perf_counter()
-            nf(inputs, outs)
-            times.append((time.perf_counter() - t0) * 1e6)
-        return times
-
-    return batch
+    return native_timer(dense(f), [np.ascontiguousarray(a, dtype=float).ravel(order="F")
+                                   for a in inputs])
 
 
 def _sequences(model: ParafoilModel, N: int, count: int) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -42,10 +41,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 from machine import describe, emit, load_average  # bench/machine.py
+from timing import dense, native_timer  # bench/timing.py
 
 from mpc_parafoil import build_model, load_vehicle
 from mpc_parafoil.control.nmpc import NX, NMPCSettings, NonlinearMPC
-from mpc_parafoil.jit import native
 from mpc_parafoil.stiffness import rk4_step_limit
 from mpc_parafoil.trim import trim
 
@@ -53,30 +52,6 @@ TARGET_MS = 1.0  # C RTI step, N = 20, median
 SUBSTEPS = (11, 12, 13)
 REFERENCE_SUBSTEPS = 250
 SEED = 0
-
-
-def _dense(f: ca.Function) -> ca.Function:
-    """``f`` with dense outputs (what :func:`mpc_parafoil.jit.native` calls)."""
-    args = f.mx_in()
-    return ca.Function(f.name() + "_dense", args, [ca.densify(o) for o in f(*args)])
-
-
-def _timer(f: ca.Function, inputs: list[np.ndarray]) -> Any:
-    """A callable timing ``batch`` calls of ``f`` compiled with ``-O2``: their median, us."""
-    nf = native(f)
-    outs = [np.zeros(int(f.nnz_out(i))) for i in range(f.n_out())]
-    for _ in range(10):
-        nf(inputs, outs)
-
-    def batch(calls: int) -> list[float]:
-        times = []
-        for _ in range(calls):
-            t0 = time.perf_counter()
-            nf(inputs, outs)
-            times.append((time.perf_counter() - t0) * 1e6)
-        return times
-
-    return batch
 
 
 def _stiffness(model: Any, settings: NMPCSettings) -> dict[str, Any]:
@@ -159,7 +134,7 @@ def run(quick: bool, log: Any, vehicle: str = "warg-2006") -> dict[str, Any]:
         FJ = mpc._interval()[1]
         ops[n] = _substep_instructions(FJ)
         ins = [X[:, :N].ravel(order="F"), U.ravel(order="F"), np.tile(wind, N)]
-        timers[n] = (_timer(_dense(FJ.map(N)), ins), _timer(mpc._step_lin, [w, p]))
+        timers[n] = (native_timer(dense(FJ.map(N)), ins), native_timer(mpc._step_lin, [w, p]))
     # rounds over all cases in turn, so that a change of the machine's load hits all of them
     samples: dict[int, tuple[list[float], list[float]]] = {n: ([], []) for n in timers}
     for _ in range(rounds):
