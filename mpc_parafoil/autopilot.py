@@ -68,13 +68,15 @@ def _references(heading_ref: float, estimate: Estimate, cmd: LookaheadCommand,
 
 def _turn_cap(model: ParafoilModel, budget: TurnBudget | None, design_brake: float) -> float:
     """The most a heading reference may ask, rad/s: the shared budget's ``controller_rate``,
-    or without one the same rule, 0.8 of the steady full-aileron turn rate at the design brake
-    (:class:`~mpc_parafoil.guidance.turn_budget.TurnBudget`'s defaults)."""
-    if budget is not None:
-        if not isinstance(budget, TurnBudget):
-            raise GuidanceError(f"budget: expected a TurnBudget, got {type(budget).__name__}")
-        return budget.controller_rate
-    return 0.8 * abs(performance(model).trim(design_brake, 1.0).turn_rate)
+    or without one that of a :class:`~mpc_parafoil.guidance.turn_budget.TurnBudget` with its
+    default fraction on the steady full-aileron turn at the design brake."""
+    if budget is None:
+        rate = abs(performance(model).trim(design_brake, 1.0).turn_rate)
+        budget = TurnBudget(np.array([design_brake]), np.array([rate]),
+                            control_brake=design_brake)
+    if not isinstance(budget, TurnBudget):
+        raise GuidanceError(f"budget: expected a TurnBudget, got {type(budget).__name__}")
+    return budget.controller_rate
 
 
 def _hold(u: Array, reason: str) -> AutopilotOutput:
