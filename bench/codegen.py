@@ -39,7 +39,7 @@ from mpc_parafoil.codegen import nmpc as gen_n
 from mpc_parafoil.control.lmpc import LinearMPC
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.model import build_model
-from mpc_parafoil.vehicle import load_vehicle
+from mpc_parafoil.model.vehicle import load_vehicle
 
 
 def qp_comparison(mpc: NonlinearMPC, n: int) -> dict[str, Any]:

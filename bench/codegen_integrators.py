@@ -40,15 +40,15 @@ from implicit import REFERENCE_SUBSTEPS, _prediction_errors, _sequences  # bench
 from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.stiffness import rk4_growth
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.codegen import common
 from mpc_parafoil.codegen import nmpc as gen
 from mpc_parafoil.codegen.onboard import arm_sizes
 from mpc_parafoil.collocation import CollocationSettings, amplification
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.control.nmpc_settings import INTEGRATORS
-from mpc_parafoil.integrators import rk4_step
-from mpc_parafoil.stiffness import rk4_growth
-from mpc_parafoil.trim import trim
+from mpc_parafoil.model.integrators import rk4_step
 
 CASES = {"rk4": ("rk4", 1, 13), "rk4x4": ("rk4", 1, 4), "radau2x1": ("radau2", 1, 0),
          "radau2x2": ("radau2", 2, 0), "radau3x1": ("radau3", 1, 0)}

@@ -30,8 +30,8 @@ from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle, trim
 from mpc_parafoil import navigation as nav
-from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.jit import CompileError, find_compiler
+from mpc_parafoil.model.integrators import rk4_step
 
 CALLS = 2000
 

@@ -37,11 +37,11 @@ import numpy as np
 from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle, trim
-from mpc_parafoil.autopilot import MPCAutopilot
-from mpc_parafoil.drop import DropScenario, run_drop
+from mpc_parafoil.flight.autopilot import MPCAutopilot
+from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.guidance.lookahead import lookahead_command
 from mpc_parafoil.guidance.reference import heading_reference, position_reference
-from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.world.navigation import Estimate
 
 CALLS = ("heading_reference", "position_reference", "lookahead_command")
 

@@ -12,7 +12,8 @@ The grid is the issue's: release heights 60/100/150 m above the target x distanc
 along the facade normal of the default drop (window centre ``[0, 0, 10]``, normal 180 deg, final
 flown north), calm air and winds of 2, 3.66 and 5 m/s from 12 directions (222 releases per
 target), released on the approach track's wind-triangle heading at the design brake, as
-``mpc_parafoil.drop`` does. Targets: the window, and a ground point at its foot (heights then above
+``mpc_parafoil.flight.drop`` does. Targets: the window, and a ground point at its foot (heights
+then above
 the ground).
 
 Each release is planned (``plan`` with the budget of ``TurnBudget.from_model``) and, when the
@@ -38,11 +39,11 @@ import numpy as np
 from machine import describe, emit  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle, trim
+from mpc_parafoil.analysis.polar import glide_polar, turn_performance
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
 from mpc_parafoil.guidance.planner import GroundTarget, TurnBudget, WindowTarget, plan
 from mpc_parafoil.guidance.reachability import ReachabilityCheck
-from mpc_parafoil.polar import glide_polar, turn_performance
 
 HEIGHTS, DISTANCES, SPEEDS = (60.0, 100.0, 150.0), (120.0, 200.0), (2.0, 3.66, 5.0)
 CENTRE, NORMAL = np.array([0.0, 0.0, 10.0]), 180.0

@@ -41,8 +41,8 @@ def _validation(seed: int, vehicle: Any, base: Any, res: Any) -> dict[str, Any]:
     re-simulated open loop from its first row with the estimated mean wind: position errors of
     the identified, the base and the true vehicle."""
     from mpc_parafoil.identification import Maneuver, maneuver_commands, resimulate, simulate_log
-    from mpc_parafoil.sensors import SensorSuite
-    from mpc_parafoil.wind import wind_from_spec
+    from mpc_parafoil.world.sensors import SensorSuite
+    from mpc_parafoil.world.wind import wind_from_spec
 
     vwind = wind_from_spec(speed=3.0, from_deg=250.0, turbulence="light", seed=seed + 100,
                            dt=0.01, airspeed=7.0, duration=41.0, release_altitude=250.0,
@@ -64,8 +64,8 @@ def _fit_logs(vehicle: Any, seed: int, n: int, duration: float, maneuver: Any) -
     """The fit logs: ``n`` flights of the manoeuvre in light turbulence over a 3 m/s wind,
     log ``i`` with turbulence and sensor seed ``seed + 1000 i``."""
     from mpc_parafoil.identification import maneuver_commands, simulate_log
-    from mpc_parafoil.sensors import SensorSuite
-    from mpc_parafoil.wind import wind_from_spec
+    from mpc_parafoil.world.sensors import SensorSuite
+    from mpc_parafoil.world.wind import wind_from_spec
 
     altitude = 250.0 if duration <= 90.0 else 300.0
     logs = []
@@ -103,7 +103,7 @@ def main() -> int:
         resolve_parameters,
     )
     from mpc_parafoil.identification.params import apply_parameters
-    from mpc_parafoil.vehicle import load_vehicle
+    from mpc_parafoil.model.vehicle import load_vehicle
 
     names = ["CD0", "CL_ds", "Cn_r", "Cn_da"]
     base = load_vehicle("snowflake")

@@ -50,6 +50,8 @@ from machine import describe, emit, load_average  # bench/machine.py
 from timing import dense, native_timer  # bench/timing.py
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.stiffness import rk4_growth, rk4_step_limit
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.collocation import (
     CollocationSettings,
     amplification,
@@ -59,10 +61,8 @@ from mpc_parafoil.collocation import (
     tableau,
 )
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
-from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.stiffness import rk4_growth, rk4_step_limit
-from mpc_parafoil.trim import trim
+from mpc_parafoil.model.integrators import rk4_step
 
 VEHICLES = ("warg-2006-seed-inertia", "warg-2006")
 CASES = (  # label, settings (scheme, stages, steps, Newton iterations from the cold start:

@@ -33,9 +33,9 @@ import numpy as np
 from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
-from mpc_parafoil.integrators import rk4_step
-from mpc_parafoil.trim import trim
+from mpc_parafoil.model.integrators import rk4_step
 
 DT = 0.25
 WIND = np.array([1.0, 0.5, 0.0])

@@ -37,8 +37,8 @@ from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, glide_polar, load_vehicle, turn_performance
 from mpc_parafoil.control.nmpc_settings import NMPCSettings
-from mpc_parafoil.drop import DropScenario, run_drop
 from mpc_parafoil.errors import GuidanceError
+from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.montecarlo.stats import wilson_interval
 

@@ -12,7 +12,8 @@ sensitivities of its RK4 shooting intervals. This benchmark measures the parts o
 ``warg-2006`` / ``rigid6`` at the default settings (``N = 20``, ``dt = 0.25 s``):
 
 1. **Stiffness.** The fastest mode of the model over the trims the controller examines
-   (:func:`mpc_parafoil.stiffness.rk4_step_limit`: straight glides and the tightest turns in
+   (:func:`mpc_parafoil.analysis.stiffness.rk4_step_limit`: straight glides and the tightest turns
+   in
    the brake box; the yaw damping) bounds the classical RK4 step (``2.785 / |lambda|`` for a
    real mode), hence a minimum number of sub-steps per interval.
 2. **Arithmetic.** CasADi instructions of one sub-step with its exact ``12 x 14`` sensitivity,
@@ -44,9 +45,9 @@ from machine import describe, emit, load_average  # bench/machine.py
 from timing import dense, native_timer  # bench/timing.py
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.stiffness import rk4_step_limit
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.control.nmpc import NX, NMPCSettings, NonlinearMPC
-from mpc_parafoil.stiffness import rk4_step_limit
-from mpc_parafoil.trim import trim
 
 TARGET_MS = 1.0  # C RTI step, N = 20, median
 SUBSTEPS = (11, 12, 13)

@@ -1,8 +1,8 @@
 """The seed6 right-hand side and a fixed-step RK4 loop in plain numpy: the hand-written baseline.
 
 This is what a user would write without CasADi: the same equations as
-:mod:`mpc_parafoil.dynamics.seed6` (the seed's Appendix B ``six_dof_parachute.m``), coded
-independently from the :class:`~mpc_parafoil.vehicle.Vehicle` parameters, with numpy arrays
+:mod:`mpc_parafoil.model.dynamics.seed6` (the seed's Appendix B ``six_dof_parachute.m``), coded
+independently from the :class:`~mpc_parafoil.model.vehicle.Vehicle` parameters, with numpy arrays
 and small matrix products evaluated step by step in Python. Constant matrices (inertia with the
 parallel-axis shift, its inverse with the apparent inertia) are computed once, as a careful user
 would. ``tests/test_bench_baseline.py`` checks it against ``build_model(..., "seed6").dynamics``
@@ -33,7 +33,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.vehicle import Vehicle
 
 __all__ = ["Seed6Numpy", "rk4"]
 
@@ -154,7 +154,7 @@ def rk4(
 ) -> Array:
     """Fixed-step classical RK4, constant input and wind; returns the ``(n_steps + 1, 12)`` states.
 
-    Same stage formula as :func:`mpc_parafoil.integrators.rk4_step`
+    Same stage formula as :func:`mpc_parafoil.model.integrators.rk4_step`
     (``x + h/6 (k1 + 2 k2 + 2 k3 + k4)``).
     """
     x = np.asarray(x0, dtype=float).copy()

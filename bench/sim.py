@@ -36,7 +36,7 @@ from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle
 from mpc_parafoil.jit import CompileError, find_compiler
-from mpc_parafoil.simulate import Simulator, release_state, simulate, simulate_batch
+from mpc_parafoil.simulation.simulate import Simulator, release_state, simulate, simulate_batch
 
 TARGET_RTF_RIGID6 = 5000.0  # one rigid6 trajectory, compiled, x real time
 TARGET_OVER_NUMPY = 100.0  # rigid6 compiled RTF / numpy seed6 baseline RTF

@@ -14,8 +14,8 @@ import sys
 import numpy as np
 
 from mpc_parafoil import build_model, glide_polar, load_vehicle, turn_performance
-from mpc_parafoil.drop import DropScenario, run_drop
 from mpc_parafoil.errors import GuidanceError
+from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 
 

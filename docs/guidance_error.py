@@ -31,12 +31,12 @@ import sys
 
 import numpy as np
 
-from mpc_parafoil.drop import DropScenario, run_drop
+from mpc_parafoil.analysis.performance import performance
+from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.guidance.energy import energy_state
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.model import build_model
-from mpc_parafoil.performance import performance
-from mpc_parafoil.vehicle import load_vehicle
+from mpc_parafoil.model.vehicle import load_vehicle
 
 
 def _row(seed: int, turbulence: str, controller: str, model, envelope, replan: bool) -> dict:

@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from mpc_parafoil import build_model, load_vehicle, trim
-from mpc_parafoil.navigation import ExtendedKalmanFilter, NavConfig
-from mpc_parafoil.sensors import AHRSConfig, BaroConfig, GPSConfig, SensorSuite
-from mpc_parafoil.simulate import Simulator
+from mpc_parafoil.simulation.simulate import Simulator
+from mpc_parafoil.world.navigation import ExtendedKalmanFilter, NavConfig
+from mpc_parafoil.world.sensors import AHRSConfig, BaroConfig, GPSConfig, SensorSuite
 
 
 def main() -> None:

@@ -18,12 +18,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from mpc_parafoil import build_model, linearize, load_vehicle, modal_analysis, trim
-from mpc_parafoil.dynamics.ninedof import auxiliary_function
-from mpc_parafoil.linearize import linearize_ninedof
+from mpc_parafoil.analysis.linearize import linearize_ninedof
+from mpc_parafoil.analysis.trim import trim_ninedof
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import ControlSchedule, Simulator
-from mpc_parafoil.trajectory import Trajectory
-from mpc_parafoil.trim import trim_ninedof
+from mpc_parafoil.model.dynamics.ninedof import auxiliary_function
+from mpc_parafoil.simulation.simulate import ControlSchedule, Simulator
+from mpc_parafoil.simulation.trajectory import Trajectory
 
 VEHICLE = "warg-2006"
 DT = 0.01

@@ -11,13 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from mpc_parafoil import build_model, glide_polar, load_vehicle, trim
+from mpc_parafoil.analysis.linearize import wind_axes_state
 from mpc_parafoil.control.pole_placement import (
     PolePlacement,
     PolePlacementSettings,
     alpha_for_glide_ratio,
 )
-from mpc_parafoil.linearize import wind_axes_state
-from mpc_parafoil.simulate import Simulator
+from mpc_parafoil.simulation.simulate import Simulator
 
 T_END = 40.0
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from mpc_parafoil import build_model, load_vehicle, simulate, trim
-from mpc_parafoil.linearize import lateral_model, linearize, longitudinal_model
+from mpc_parafoil.analysis.linearize import lateral_model, linearize, longitudinal_model
 
 STEP = 0.05
 T_END = 10.0

@@ -23,11 +23,9 @@ import casadi as ca
 import numpy as np
 
 from mpc_parafoil import build_model, load_vehicle, trim
-from mpc_parafoil.apparent_mass import lissaman_brown
-from mpc_parafoil.frames import dcm_body_from_ned
-from mpc_parafoil.linearize import WIND_STATES, LinearModel, linearize
-from mpc_parafoil.modes import modal_analysis
-from mpc_parafoil.seed_linear import (
+from mpc_parafoil.analysis.linearize import WIND_STATES, LinearModel, linearize
+from mpc_parafoil.analysis.modes import modal_analysis
+from mpc_parafoil.analysis.seed_linear import (
     AGREE_RTOL,
     CLOSE_RTOL,
     CORRECTIONS,
@@ -40,6 +38,8 @@ from mpc_parafoil.seed_linear import (
     subblock_polynomials,
     trace_seed_elements,
 )
+from mpc_parafoil.frames import dcm_body_from_ned
+from mpc_parafoil.model.apparent_mass import lissaman_brown
 
 COMMAND = "python docs/seed_linear_table.py"
 

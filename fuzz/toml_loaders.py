@@ -1,7 +1,8 @@
 """Coverage-guided fuzz target of the TOML loaders (``atheris``, the ``fuzz`` extra).
 
 Each input is written to a ``.toml`` file and handed to both loaders,
-:func:`mpc_parafoil.vehicle.load_vehicle` and :func:`mpc_parafoil.montecarlo.schema.load_study`.
+:func:`mpc_parafoil.model.vehicle.load_vehicle` and
+:func:`mpc_parafoil.montecarlo.schema.load_study`.
 Either may accept it or refuse it with the package's own exception
 (:class:`~mpc_parafoil.errors.MpcParafoilError`); any other exception escapes and is a finding.
 
@@ -41,8 +42,8 @@ def _loaders() -> tuple[Callable[[Path], Any], Callable[[Path], Any], type[Excep
     global _LOADERS
     if _LOADERS is None:
         from mpc_parafoil.errors import MpcParafoilError
+        from mpc_parafoil.model.vehicle import load_vehicle
         from mpc_parafoil.montecarlo.schema import load_study
-        from mpc_parafoil.vehicle import load_vehicle
 
         _LOADERS = (load_vehicle, load_study, MpcParafoilError)
     return _LOADERS

@@ -6,13 +6,20 @@ linearization, the controllers and the generated C code.
 
 from __future__ import annotations
 
-import sys
-import types
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from mpc_parafoil._lazy import exports
 
 if TYPE_CHECKING:
+    from mpc_parafoil.analysis.linearize import LinearModel, discretize, lateral_model, linearize
+    from mpc_parafoil.analysis.modes import modal_analysis
+    from mpc_parafoil.analysis.polar import (
+        GlidePolar,
+        TurnPerformance,
+        glide_polar,
+        turn_performance,
+    )
+    from mpc_parafoil.analysis.trim import TrimPoint, trim
     from mpc_parafoil.errors import (
         GuidanceError,
         InfeasibleError,
@@ -25,23 +32,19 @@ if TYPE_CHECKING:
         VehicleError,
         WindError,
     )
-    from mpc_parafoil.linearize import LinearModel, discretize, lateral_model, linearize
     from mpc_parafoil.model import FORMULATIONS, ModelOptions, ParafoilModel, build_model
-    from mpc_parafoil.modes import modal_analysis
-    from mpc_parafoil.navigation import ExtendedKalmanFilter, NavConfig, PerfectNavigation
-    from mpc_parafoil.polar import GlidePolar, TurnPerformance, glide_polar, turn_performance
-    from mpc_parafoil.sensors import SensorSuite
-    from mpc_parafoil.simulate import (
+    from mpc_parafoil.model.vehicle import Vehicle, available_vehicles, load_vehicle
+    from mpc_parafoil.simulation.simulate import (
         ControlSchedule,
         Simulator,
         release_state,
         simulate,
         simulate_batch,
     )
-    from mpc_parafoil.trajectory import Trajectory
-    from mpc_parafoil.trim import TrimPoint, trim
-    from mpc_parafoil.vehicle import Vehicle, available_vehicles, load_vehicle
-    from mpc_parafoil.wind import (
+    from mpc_parafoil.simulation.trajectory import Trajectory
+    from mpc_parafoil.world.navigation import ExtendedKalmanFilter, NavConfig, PerfectNavigation
+    from mpc_parafoil.world.sensors import SensorSuite
+    from mpc_parafoil.world.wind import (
         ConstantWind,
         DrydenTurbulence,
         LogShear,
@@ -61,40 +64,40 @@ _HOME: dict[str, str] = {
     "TrimError": "mpc_parafoil.errors",
     "VehicleError": "mpc_parafoil.errors",
     "WindError": "mpc_parafoil.errors",
-    "LinearModel": "mpc_parafoil.linearize",
-    "discretize": "mpc_parafoil.linearize",
-    "lateral_model": "mpc_parafoil.linearize",
-    "linearize": "mpc_parafoil.linearize",
+    "LinearModel": "mpc_parafoil.analysis.linearize",
+    "discretize": "mpc_parafoil.analysis.linearize",
+    "lateral_model": "mpc_parafoil.analysis.linearize",
+    "linearize": "mpc_parafoil.analysis.linearize",
     "FORMULATIONS": "mpc_parafoil.model",
     "ModelOptions": "mpc_parafoil.model",
     "ParafoilModel": "mpc_parafoil.model",
     "build_model": "mpc_parafoil.model",
-    "modal_analysis": "mpc_parafoil.modes",
-    "ExtendedKalmanFilter": "mpc_parafoil.navigation",
-    "NavConfig": "mpc_parafoil.navigation",
-    "PerfectNavigation": "mpc_parafoil.navigation",
-    "GlidePolar": "mpc_parafoil.polar",
-    "TurnPerformance": "mpc_parafoil.polar",
-    "glide_polar": "mpc_parafoil.polar",
-    "turn_performance": "mpc_parafoil.polar",
-    "SensorSuite": "mpc_parafoil.sensors",
-    "ControlSchedule": "mpc_parafoil.simulate",
-    "Simulator": "mpc_parafoil.simulate",
-    "release_state": "mpc_parafoil.simulate",
-    "simulate": "mpc_parafoil.simulate",
-    "simulate_batch": "mpc_parafoil.simulate",
-    "Trajectory": "mpc_parafoil.trajectory",
-    "TrimPoint": "mpc_parafoil.trim",
-    "trim": "mpc_parafoil.trim",
-    "Vehicle": "mpc_parafoil.vehicle",
-    "available_vehicles": "mpc_parafoil.vehicle",
-    "load_vehicle": "mpc_parafoil.vehicle",
-    "ConstantWind": "mpc_parafoil.wind",
-    "DrydenTurbulence": "mpc_parafoil.wind",
-    "LogShear": "mpc_parafoil.wind",
-    "OneMinusCosineGust": "mpc_parafoil.wind",
-    "PowerLawShear": "mpc_parafoil.wind",
-    "wind_from_spec": "mpc_parafoil.wind",
+    "modal_analysis": "mpc_parafoil.analysis.modes",
+    "ExtendedKalmanFilter": "mpc_parafoil.world.navigation",
+    "NavConfig": "mpc_parafoil.world.navigation",
+    "PerfectNavigation": "mpc_parafoil.world.navigation",
+    "GlidePolar": "mpc_parafoil.analysis.polar",
+    "TurnPerformance": "mpc_parafoil.analysis.polar",
+    "glide_polar": "mpc_parafoil.analysis.polar",
+    "turn_performance": "mpc_parafoil.analysis.polar",
+    "SensorSuite": "mpc_parafoil.world.sensors",
+    "ControlSchedule": "mpc_parafoil.simulation.simulate",
+    "Simulator": "mpc_parafoil.simulation.simulate",
+    "release_state": "mpc_parafoil.simulation.simulate",
+    "simulate": "mpc_parafoil.simulation.simulate",
+    "simulate_batch": "mpc_parafoil.simulation.simulate",
+    "Trajectory": "mpc_parafoil.simulation.trajectory",
+    "TrimPoint": "mpc_parafoil.analysis.trim",
+    "trim": "mpc_parafoil.analysis.trim",
+    "Vehicle": "mpc_parafoil.model.vehicle",
+    "available_vehicles": "mpc_parafoil.model.vehicle",
+    "load_vehicle": "mpc_parafoil.model.vehicle",
+    "ConstantWind": "mpc_parafoil.world.wind",
+    "DrydenTurbulence": "mpc_parafoil.world.wind",
+    "LogShear": "mpc_parafoil.world.wind",
+    "OneMinusCosineGust": "mpc_parafoil.world.wind",
+    "PowerLawShear": "mpc_parafoil.world.wind",
+    "wind_from_spec": "mpc_parafoil.world.wind",
 }
 
 __version__ = "0.1.0"
@@ -156,16 +159,3 @@ __getattr__ = exports(__name__, _HOME)
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
-
-class _Package(types.ModuleType):
-    """The package module: ``simulate``, ``trim`` and ``linearize`` name a function here and a
-    submodule too. Importing the submodule must not replace the function, as the import system
-    would by binding the submodule on its package."""
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name in _HOME and isinstance(value, types.ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package

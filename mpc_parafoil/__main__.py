@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from mpc_parafoil.cli import main
+from mpc_parafoil.cli.parser import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from mpc_parafoil.model import ParafoilModel, build_model
-from mpc_parafoil.simulate import release_state
-from mpc_parafoil.vehicle import Vehicle, load_vehicle
+from mpc_parafoil.model.vehicle import Vehicle, load_vehicle
+from mpc_parafoil.simulation.simulate import release_state
 
 SLOW_TESTS = Path(__file__).with_name("slow_tests.txt")
 

@@ -33,7 +33,7 @@ from mpc_parafoil.guidance.envelope import wind_triangle
 from mpc_parafoil.guidance.lookahead import LookaheadSettings, PathGeometry, lookahead_command
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.reference import heading_reference
-from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.world.navigation import Estimate
 
 Array = npt.NDArray[np.float64]
 
@@ -58,7 +58,7 @@ class PointMassGlider:
 
     @classmethod
     def from_trim(cls, trim_point: object, heading_lag: float = 0.0) -> PointMassGlider:
-        """From a :class:`~mpc_parafoil.trim.TrimPoint` (its horizontal speed and sink)."""
+        """From a :class:`~mpc_parafoil.analysis.trim.TrimPoint` (its horizontal speed and sink)."""
         return cls(float(trim_point.horizontal_speed),  # type: ignore[attr-defined]
                    float(trim_point.sink_rate), heading_lag)  # type: ignore[attr-defined]
 
@@ -344,7 +344,7 @@ def warg_glider(heading_lag: float = 1.0) -> PointMassGlider:
 def warg_max_turn_rate() -> float:
     """Largest still-air turn rate of warg-2006 rigid6 at zero symmetric brake, rad/s."""
     from mpc_parafoil import build_model, load_vehicle
-    from mpc_parafoil.polar import turn_performance
+    from mpc_parafoil.analysis.polar import turn_performance
 
     return turn_performance(build_model(load_vehicle("warg-2006"), "rigid6")).max_turn_rate()
 

@@ -78,7 +78,7 @@ def _hex(value: Any) -> Any:
 
 def drop_fingerprint(name: str) -> dict[str, Any]:
     """The fingerprint of one drop of :data:`DROPS`."""
-    from mpc_parafoil.drop import DropScenario, run_drop
+    from mpc_parafoil.flight.drop import DropScenario, run_drop
 
     controller, kwargs = DROPS[name]
     result = run_drop(DropScenario(vehicle=VEHICLE, **kwargs), controller)
@@ -113,7 +113,7 @@ def _controllers() -> dict[str, tuple[Any, Any]]:
     from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
     from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
     from mpc_parafoil.model import build_model
-    from mpc_parafoil.vehicle import load_vehicle
+    from mpc_parafoil.model.vehicle import load_vehicle
 
     model = build_model(load_vehicle(VEHICLE), "rigid6")
     return {

@@ -17,8 +17,8 @@ from numpy.testing import assert_allclose
 
 from mpc_parafoil import ModelOptions, build_model, load_vehicle
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import Simulator, release_state
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.vehicle import Vehicle
+from mpc_parafoil.simulation.simulate import Simulator, release_state
 
 BENCH = Path(__file__).resolve().parent.parent / "bench"
 RHS_RTOL = 1e-10  # numpy vs CasADi right-hand side, relative to the largest derivative

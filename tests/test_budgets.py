@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import trim
+from mpc_parafoil.analysis.linearize import LinearModel
 from mpc_parafoil.control import Fallback, LinearMPC, LinearMPCSettings, SolveStatus
 from mpc_parafoil.control.base import StepResult
 from mpc_parafoil.errors import SolverError
-from mpc_parafoil.flight import AutopilotOutput, flight_metrics, fly
-from mpc_parafoil.linearize import LinearModel
+from mpc_parafoil.flight.loop import AutopilotOutput, flight_metrics, fly
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.world.navigation import Estimate
 
 BASE = LinearMPCSettings(dt=0.5, horizon=6)
 X0 = np.array([0.02, 0.0, 0.0, 0.0])  # [phi, psi, p, r]

@@ -1,6 +1,6 @@
 """The ``mpc-parafoil`` command line: every error branch, and the happy paths of each command.
 
-All calls but one go through :func:`mpc_parafoil.cli.main` in-process; one runs
+All calls but one go through :func:`mpc_parafoil.cli.parser.main` in-process; one runs
 ``python -m mpc_parafoil`` in a subprocess to check the module entry point.
 """
 
@@ -16,12 +16,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpc_parafoil.cli import EXIT_ERROR, EXIT_OK, _join_negative_lists, main
+from mpc_parafoil.analysis.linearize import linearize
+from mpc_parafoil.analysis.modes import linear_report
+from mpc_parafoil.analysis.polar import glide_polar, turn_performance
+from mpc_parafoil.analysis.trim import trim
+from mpc_parafoil.cli.parser import EXIT_ERROR, EXIT_OK, _join_negative_lists, main
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.path import PathDatabase
-from mpc_parafoil.linearize import linearize
 from mpc_parafoil.model import build_model
-from mpc_parafoil.modes import linear_report
+from mpc_parafoil.model.vehicle import available_vehicles, load_vehicle, vehicle_path
 from mpc_parafoil.plots import (
     FIGURE_NAMES,
     PLAN_FIGURE_NAMES,
@@ -31,10 +34,7 @@ from mpc_parafoil.plots import (
     plot_plan,
     plot_trajectory,
 )
-from mpc_parafoil.polar import glide_polar, turn_performance
-from mpc_parafoil.trajectory import Trajectory
-from mpc_parafoil.trim import trim
-from mpc_parafoil.vehicle import available_vehicles, load_vehicle, vehicle_path
+from mpc_parafoil.simulation.trajectory import Trajectory
 
 TRIM_KEYS = [
     "airspeed", "alpha_deg", "beta_deg", "theta_deg", "phi_deg", "u", "v", "w", "glide_ratio",

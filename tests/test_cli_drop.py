@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from mpc_parafoil.cli import main
+from mpc_parafoil.cli.parser import main
 
 KEYS = {"controller", "miss_distance_m", "window_lateral_error_m", "window_vertical_error_m",
         "through_window", "mean_solve_time_ms", "max_solve_time_ms", "saturation_fraction",
@@ -62,7 +62,7 @@ def test_drop_settings_file_and_shortcuts_are_flown_and_recorded(tmp_path, capsy
     both MPCs' step; drop.json records every field flown."""
     from dataclasses import asdict
 
-    from mpc_parafoil.drop import DropScenario
+    from mpc_parafoil.flight.drop import DropScenario
 
     settings = tmp_path / "tuned.toml"
     settings.write_text("[lmpc]\nhorizon = 12\nr_rate = 0.1\n[planner]\nmargin = 0.1\n")

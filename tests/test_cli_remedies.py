@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from mpc_parafoil._argtypes import with_remedy
-from mpc_parafoil.cli import main
+from mpc_parafoil.cli.parser import main
 from mpc_parafoil.errors import SimulationError, StudyError, TrimError, VehicleError
 
 OPTION = re.compile(r"(^|[\s(;])--[a-z]")

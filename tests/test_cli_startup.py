@@ -13,14 +13,14 @@ import sys
 
 import pytest
 
-from mpc_parafoil import cli
+from mpc_parafoil.cli import parser as cli
 from mpc_parafoil.model import FORMULATIONS
 
 HEAVY = ("casadi", "scipy", "matplotlib", "osqp")
 
 _PROBE = """
 import sys
-from mpc_parafoil.cli import main
+from mpc_parafoil.cli.parser import main
 code = main(sys.argv[1:])
 heavy = sorted({m.split('.')[0] for m in sys.modules} & set(HEAVY))
 sys.stdout.flush()
@@ -58,15 +58,17 @@ def test_parser_formulations_are_the_models() -> None:
 
 
 def test_package_names_resolve_to_functions_not_submodules() -> None:
-    """``simulate``, ``trim`` and ``linearize`` are also submodule names: after importing the
-    submodules the package still gives the functions."""
+    """``simulate``, ``trim`` and ``linearize`` are also the names of their modules (in the
+    simulation and analysis layers): after importing those the package still gives the
+    functions."""
     import mpc_parafoil
-    import mpc_parafoil.linearize
-    import mpc_parafoil.simulate
-    import mpc_parafoil.trim
+    import mpc_parafoil.analysis.linearize
+    import mpc_parafoil.analysis.trim
+    import mpc_parafoil.simulation.simulate
 
-    for name in ("simulate", "trim", "linearize"):
+    homes = {"simulate": "simulation", "trim": "analysis", "linearize": "analysis"}
+    for name, layer in homes.items():
         assert callable(getattr(mpc_parafoil, name)), name
-        assert getattr(mpc_parafoil, name).__module__ == f"mpc_parafoil.{name}"
+        assert getattr(mpc_parafoil, name).__module__ == f"mpc_parafoil.{layer}.{name}"
     for name in mpc_parafoil.__all__:
         assert getattr(mpc_parafoil, name) is not None, name

@@ -8,8 +8,8 @@ import re
 import numpy as np
 import pytest
 
-from mpc_parafoil.cli import main
-from mpc_parafoil.trajectory import Trajectory
+from mpc_parafoil.cli.parser import main
+from mpc_parafoil.simulation.trajectory import Trajectory
 
 BASE = ["simulate", "--duration", "6", "--json"]
 

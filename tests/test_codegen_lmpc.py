@@ -19,8 +19,8 @@ from mpc_parafoil.codegen.condensed import CondensedLinearMPC, CondensedQP
 from mpc_parafoil.codegen.ctypes_controller import CLinearMPC, run_drop_with
 from mpc_parafoil.control.base import Fallback, SolveStatus
 from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
-from mpc_parafoil.drop import DropScenario, run_drop
 from mpc_parafoil.errors import SolverError
+from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.model import ParafoilModel
 
 pytestmark = [pytest.mark.cc, pytest.mark.skipif(

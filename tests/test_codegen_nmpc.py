@@ -17,8 +17,8 @@ from mpc_parafoil.codegen import nmpc as gen
 from mpc_parafoil.codegen.ctypes_controller import CNonlinearMPC, run_drop_with
 from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
-from mpc_parafoil.drop import DropScenario, run_drop
 from mpc_parafoil.errors import SolverError
+from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.model import ParafoilModel
 
 pytestmark = [pytest.mark.cc, pytest.mark.skipif(

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mpc_parafoil import cli
+from mpc_parafoil.cli import parser as cli
 from mpc_parafoil.codegen import command, common, onboard
 from mpc_parafoil.codegen import lmpc as gen
 from mpc_parafoil.control.lmpc import LinearMPC

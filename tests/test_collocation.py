@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.linearize import linearize
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.collocation import (
     CollocationSettings,
     amplification,
@@ -17,9 +19,7 @@ from mpc_parafoil.collocation import (
     tableau,
 )
 from mpc_parafoil.errors import ModelError
-from mpc_parafoil.linearize import linearize
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.trim import trim
 
 SEED = 1906
 YAW_RATE = 115.0  # 1/s: the yaw damping of warg-2006-seed-inertia in the straight glide

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.control.base import (
     QP_STATUS,
     AttitudeReference,
@@ -22,8 +23,7 @@ from mpc_parafoil.control.base import (
 from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
 from mpc_parafoil.control.pole_placement import PolePlacement
-from mpc_parafoil.navigation import Estimate
-from mpc_parafoil.trim import trim
+from mpc_parafoil.world.navigation import Estimate
 
 CODEGEN = Path(__file__).parents[1] / "mpc_parafoil" / "codegen"
 

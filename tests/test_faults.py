@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from mpc_parafoil.analysis.trim import TrimPoint, trim
 from mpc_parafoil.control.base import SolveStatus, StepResult
 from mpc_parafoil.errors import (
     SensorError,
@@ -21,7 +22,13 @@ from mpc_parafoil.errors import (
     VehicleError,
     WindError,
 )
-from mpc_parafoil.faults import (
+from mpc_parafoil.flight.loop import AutopilotOutput, FlightLog, fly
+from mpc_parafoil.model import ParafoilModel, build_model
+from mpc_parafoil.model.vehicle import load_vehicle
+from mpc_parafoil.montecarlo.runner import StudyResult, run_study
+from mpc_parafoil.montecarlo.schema import load_study
+from mpc_parafoil.montecarlo.tasks import input_columns, study_tasks
+from mpc_parafoil.world.faults import (
     FAULT_KINDS,
     AHRSBias,
     FaultInjector,
@@ -34,17 +41,10 @@ from mpc_parafoil.faults import (
     describe,
     with_seed,
 )
-from mpc_parafoil.flight import AutopilotOutput, FlightLog, fly
-from mpc_parafoil.measurements import measurement_model, wrap_angle
-from mpc_parafoil.model import ParafoilModel, build_model
-from mpc_parafoil.montecarlo.runner import StudyResult, run_study
-from mpc_parafoil.montecarlo.schema import load_study
-from mpc_parafoil.montecarlo.tasks import input_columns, study_tasks
-from mpc_parafoil.navigation import Estimate, ExtendedKalmanFilter, NavConfig
-from mpc_parafoil.sensors import SensorSuite
-from mpc_parafoil.trim import TrimPoint, trim
-from mpc_parafoil.vehicle import load_vehicle
-from mpc_parafoil.wind import wind_from_spec
+from mpc_parafoil.world.measurements import measurement_model, wrap_angle
+from mpc_parafoil.world.navigation import Estimate, ExtendedKalmanFilter, NavConfig
+from mpc_parafoil.world.sensors import SensorSuite
+from mpc_parafoil.world.wind import wind_from_spec
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
@@ -342,7 +342,7 @@ def test_gust_is_in_the_plant_wind_not_in_what_navigation_is_told(
 
 
 def test_gust_is_not_in_the_plan() -> None:
-    from mpc_parafoil.drop import DropScenario, run_drop
+    from mpc_parafoil.flight.drop import DropScenario, run_drop
 
     s = DropScenario(release_height=30.0, release_distance=65.0, replan=False)
     gust = Gust(start=2.0, length_s=3.0, speed=3.0, from_deg=90.0)
@@ -417,7 +417,7 @@ def test_wrong_mass_scales_mass_inertia_and_the_sink_rate(rigid6: ParafoilModel,
                                            r"\(0, 10\], got 0.0"),
     (lambda: WrongMass(True), VehicleError, r"WrongMass.factor: expected .* got True"),
     (lambda: FaultInjector(["gust"], 10.0), SimulationError,  # type: ignore[list-item]
-     r"faults\[0\]: expected a fault of mpc_parafoil.faults .* got str"),
+     r"faults\[0\]: expected a fault of mpc_parafoil.world.faults .* got str"),
     (lambda: FaultInjector([GPSSpikes(5.0, 1.0)], 10.0), SensorError,
      r"GPSSpikes.seed: expected a seed to draw the spikes from"),
 ], ids=["channel", "t0", "deflection-da", "deflection-side", "slow-below-1", "slow-nan",

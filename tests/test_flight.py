@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import SimulationError, trim
-from mpc_parafoil.autopilot import MPCAutopilot, PolePlacementAutopilot
-from mpc_parafoil.flight import flight_metrics, fly
+from mpc_parafoil.flight.autopilot import MPCAutopilot, PolePlacementAutopilot
+from mpc_parafoil.flight.loop import flight_metrics, fly
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.navigation import ExtendedKalmanFilter, NavConfig
-from mpc_parafoil.sensors import SensorSuite
+from mpc_parafoil.world.navigation import ExtendedKalmanFilter, NavConfig
+from mpc_parafoil.world.sensors import SensorSuite
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ def test_rates_must_be_multiples_of_the_plant_step(rigid6: ParafoilModel) -> Non
 def test_replanning_in_flight_is_counted_and_rate_limited() -> None:
     """A turbulent drop whose wind estimate leaves the plan's wind re-plans, at most once per
     min_replan_interval; with re-planning off, none."""
-    from mpc_parafoil.drop import DropScenario, run_drop
+    from mpc_parafoil.flight.drop import DropScenario, run_drop
 
     scenario = DropScenario(sensors="realistic", turbulence="light", seed=3)
     on = run_drop(scenario, "lmpc")
@@ -113,7 +113,7 @@ def test_pole_placement_below_the_path_end_asks_for_the_flattest_glide(
         rigid6: ParafoilModel) -> None:
     """An aim point that is not below the vehicle (glide ratio infinite) is no error: the
     alpha reference is the polar's flattest glide."""
-    from mpc_parafoil.navigation import Estimate
+    from mpc_parafoil.world.navigation import Estimate
 
     path, x0, _ = _straight_drop(rigid6, h0=20.0)
     ap = PolePlacementAutopilot(rigid6, path)

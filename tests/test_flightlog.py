@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from mpc_parafoil.errors import SimulationError
-from mpc_parafoil.flightlog import FlightEnd
-from mpc_parafoil.trajectory import FAILURE_STATUSES
-from mpc_parafoil.wind import ConstantWind, wind_source
+from mpc_parafoil.flight.flightlog import FlightEnd
+from mpc_parafoil.simulation.trajectory import FAILURE_STATUSES
+from mpc_parafoil.world.wind import ConstantWind, wind_source
 
 
 def test_flight_end_failures_are_the_simulators_failures() -> None:

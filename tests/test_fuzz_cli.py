@@ -1,11 +1,12 @@
 """Property-based checks of the command line: wrong input ends in exit code 2 and one line.
 
 Every typed option and every choice of every subcommand is found by walking the parser of
-:func:`mpc_parafoil.cli.build_parser`, so an option added later is fuzzed too. Hypothesis draws
+:func:`mpc_parafoil.cli.parser.build_parser`, so an option added later is fuzzed too. Hypothesis
+draws
 
 * strings that the option's own converter refuses (malformed or non-finite numbers, out of
   range, wrong count of comma-separated values, unknown target kinds) and values outside the
-  choices: :func:`~mpc_parafoil.cli.main` must return 2 and print exactly one line
+  choices: :func:`~mpc_parafoil.cli.parser.main` must return 2 and print exactly one line
   ``mpc-parafoil: error: ...`` naming the option on standard error, and nothing on standard
   output;
 * unknown options, missing files and files of random bytes handed to ``--vehicle``,
@@ -30,7 +31,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mpc_parafoil.cli import EXIT_ERROR, build_parser, main
+from mpc_parafoil.cli.parser import EXIT_ERROR, build_parser, main
 
 FUZZ = settings(max_examples=30, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])

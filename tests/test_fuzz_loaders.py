@@ -1,6 +1,7 @@
 """Property-based checks of the file loaders and the path constructors.
 
-* Vehicle files (:func:`~mpc_parafoil.vehicle.load_vehicle`): the shipped ``models/*.toml`` are
+* Vehicle files (:func:`~mpc_parafoil.model.vehicle.load_vehicle`): the shipped ``models/*.toml``
+are
   parsed, mutated (a key dropped, an unknown key added, a value replaced by one of the wrong
   type, NaN, +-inf, an integer beyond the float range, a table, an empty table, or a zero or
   negative mass, length or inertia), written back as TOML and loaded: every mutation must raise
@@ -43,9 +44,9 @@ from mpc_parafoil.errors import GuidanceError, SimulationError, StudyError, Vehi
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import GroundTarget, PlannerSettings, WindowTarget, plan
+from mpc_parafoil.model.vehicle import Vehicle, load_vehicle, vehicle_from_dict
 from mpc_parafoil.montecarlo.schema import Study, load_study
-from mpc_parafoil.trajectory import Trajectory
-from mpc_parafoil.vehicle import Vehicle, load_vehicle, vehicle_from_dict
+from mpc_parafoil.simulation.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = sorted((ROOT / "models").glob("*.toml"))

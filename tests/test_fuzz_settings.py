@@ -33,7 +33,6 @@ from mpc_parafoil.control.glide import GlideSlopeSettings
 from mpc_parafoil.control.lmpc import LinearMPCSettings
 from mpc_parafoil.control.nmpc import NMPCSettings
 from mpc_parafoil.control.pole_placement import PolePlacementSettings
-from mpc_parafoil.drop import DropScenario
 from mpc_parafoil.errors import (
     GuidanceError,
     ModelError,
@@ -42,15 +41,16 @@ from mpc_parafoil.errors import (
     SolverError,
     WindError,
 )
+from mpc_parafoil.flight.drop import DropScenario
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.lookahead import LookaheadSettings
 from mpc_parafoil.guidance.planner import PlannerSettings
 from mpc_parafoil.guidance.targets import GroundTarget, WindowTarget
 from mpc_parafoil.model import ModelOptions
-from mpc_parafoil.navigation import NavConfig
-from mpc_parafoil.sensors import AHRSConfig, BaroConfig, GPSConfig
-from mpc_parafoil.turbulence import LOW_ALTITUDE_LIMIT, DrydenTurbulence
-from mpc_parafoil.wind import ConstantWind, LogShear, OneMinusCosineGust, PowerLawShear
+from mpc_parafoil.world.navigation import NavConfig
+from mpc_parafoil.world.sensors import AHRSConfig, BaroConfig, GPSConfig
+from mpc_parafoil.world.turbulence import LOW_ALTITUDE_LIMIT, DrydenTurbulence
+from mpc_parafoil.world.wind import ConstantWind, LogShear, OneMinusCosineGust, PowerLawShear
 
 FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow])

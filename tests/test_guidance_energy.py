@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.polar import glide_polar, turn_performance
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.energy import EnergyState, energy_state
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import PlannerSettings, Replanner, TurnBudget, WindowTarget, plan
-from mpc_parafoil.polar import glide_polar, turn_performance
 
 WINDOW = WindowTarget(centre=[0.0, 0.0, 10.0], normal_deg=180.0)
 CROSS = np.array([0.0, 3.66, 0.0])  # the default drop's crosswind (from the west)
@@ -169,7 +169,7 @@ def test_autopilots_cap_their_references_at_the_plans_budget(
     ``controller_rate``, and without a budget the same rule at the design brake."""
     from dataclasses import replace
 
-    from mpc_parafoil.autopilot import MPCAutopilot, NMPCAutopilot
+    from mpc_parafoil.flight.autopilot import MPCAutopilot, NMPCAutopilot
 
     model = build_model(load_vehicle("warg-2006"), "rigid6")
     tight = replace(default_plan.budget, fraction=0.5)

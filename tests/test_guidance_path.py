@@ -21,10 +21,10 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.polar import glide_polar, turn_performance
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.path import PathDatabase
-from mpc_parafoil.polar import glide_polar, turn_performance
 
 Array = npt.NDArray[np.float64]
 PROPERTY = settings(max_examples=150, deadline=None,

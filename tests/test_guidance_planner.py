@@ -17,6 +17,7 @@ import numpy.typing as npt
 import pytest
 
 from mpc_parafoil import build_model, load_vehicle, trim
+from mpc_parafoil.analysis.polar import glide_polar, turn_performance
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
 from mpc_parafoil.guidance.planner import (
@@ -30,7 +31,6 @@ from mpc_parafoil.guidance.planner import (
 )
 from mpc_parafoil.guidance.reachability import ReachabilityCheck
 from mpc_parafoil.guidance.suggest import within_reach
-from mpc_parafoil.polar import glide_polar, turn_performance
 
 Array = npt.NDArray[np.float64]
 WINDOW = WindowTarget(centre=[0.0, 0.0, 10.0], normal_deg=180.0)  # the default drop's window

@@ -13,21 +13,21 @@ import pytest
 
 from mpc_parafoil import ModelError, SimulationError, build_model, simulate, trim
 from mpc_parafoil.control.base import SolveStatus, StepResult
-from mpc_parafoil.flight import AutopilotOutput, FlightLog, flight_metrics, fly
+from mpc_parafoil.flight.loop import AutopilotOutput, FlightLog, flight_metrics, fly
 from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model.vehicle import Vehicle
 from mpc_parafoil.montecarlo.schema import load_study
 from mpc_parafoil.montecarlo.summary import group_stats
 from mpc_parafoil.montecarlo.tasks import fly_drop, study_tasks
-from mpc_parafoil.navigation import Estimate
-from mpc_parafoil.simulate import (
+from mpc_parafoil.simulation.simulate import (
     PITCH_MARGIN_DEG,
     STALL_FRACTION,
     Simulator,
     default_stall_airspeed,
     release_state,
 )
-from mpc_parafoil.trajectory import FAILURE_STATUSES, Trajectory
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.simulation.trajectory import FAILURE_STATUSES, Trajectory
+from mpc_parafoil.world.navigation import Estimate
 
 PITCH_LIMIT = math.radians(90.0 - PITCH_MARGIN_DEG)
 
@@ -284,7 +284,7 @@ def test_an_unhealthy_release_is_refused_by_fly(rigid6: ParafoilModel) -> None:
 def test_study_records_a_failed_flight_as_failed(tiny_file, monkeypatch) -> None:
     """Drop 1 of the tiny study (pole placement, flown) with an autopilot that breaks at 1 s:
     the row is a failed drop (status ``diverged``, the reason in ``error``), not a miss."""
-    import mpc_parafoil.drop as drop_module
+    import mpc_parafoil.flight.drop as drop_module
 
     real_fly = drop_module.fly
 

@@ -29,9 +29,9 @@ from mpc_parafoil.identification.parametric import CHANNELS, ParametricModel
 from mpc_parafoil.identification.params import apply_parameters, parameter_names
 from mpc_parafoil.identification.vehicle_toml import write_vehicle_toml
 from mpc_parafoil.model import build_model
-from mpc_parafoil.sensors import SensorSuite
-from mpc_parafoil.simulate import release_state, simulate
-from mpc_parafoil.vehicle import Vehicle, load_vehicle
+from mpc_parafoil.model.vehicle import Vehicle, load_vehicle
+from mpc_parafoil.simulation.simulate import release_state, simulate
+from mpc_parafoil.world.sensors import SensorSuite
 
 NAMES = ["CD0", "CL_ds", "Cn_r", "Cn_da"]
 FACTORS = np.array([1.25, 0.78, 1.3, 0.75])  # the truth differs from the base by 22-30 %
@@ -239,7 +239,7 @@ def test_lateral_fit_recovers_gain_lag_and_delay() -> None:
 
 # ------------------------------------------------------------------ command line
 def test_cli_refuses_bad_parameters_and_logs(tmp_path: Path, capsys) -> None:
-    from mpc_parafoil.cli import main
+    from mpc_parafoil.cli.parser import main
 
     good = tmp_path / "ok.csv"
     good.write_text(f"{HEADER}\n{ROW.format(t=0)}\n{ROW.format(t=0.01)}\n", encoding="utf-8")
@@ -254,7 +254,7 @@ def test_cli_refuses_bad_parameters_and_logs(tmp_path: Path, capsys) -> None:
 
 
 def test_simulate_maneuver_writes_a_readable_log(tmp_path: Path) -> None:
-    from mpc_parafoil.cli import main
+    from mpc_parafoil.cli.parser import main
 
     assert main(["simulate", "--vehicle", "snowflake", "--maneuver", "sweep", "--duration",
                  "4", "--dt", "0.02", "--out", str(tmp_path)]) == 0
@@ -290,7 +290,7 @@ def test_drop_logs_are_written_in_the_log_format(tmp_path: Path, base: Vehicle) 
 def test_cli_identify_json_and_vehicle_file(tmp_path: Path, base, capsys) -> None:
     import json
 
-    from mpc_parafoil.cli import main
+    from mpc_parafoil.cli.parser import main
 
     want = 0.75 * base.aero.Cn_da  # only Cn_da differs from the base
     plant = apply_parameters(base, resolve_parameters(["Cn_da"], base), [want])
@@ -354,10 +354,10 @@ def test_two_logs_share_the_coefficients_and_keep_their_own_winds(base, truth) -
 
 def test_cli_choices_are_the_library_s() -> None:
     """The parser names its choices itself (no solver import at start-up): they must agree."""
+    from mpc_parafoil.cli.identify import WIND_CHOICES
+    from mpc_parafoil.cli.maneuver import MANEUVER_NAMES
     from mpc_parafoil.identification.identify import WIND_MODELS
     from mpc_parafoil.identification.maneuvers import MANEUVERS
-    from mpc_parafoil.identify_command import WIND_CHOICES
-    from mpc_parafoil.maneuver_command import MANEUVER_NAMES
 
     assert tuple(WIND_MODELS) == WIND_CHOICES and tuple(MANEUVERS) == MANEUVER_NAMES
 
@@ -367,7 +367,7 @@ def test_light_turbulence_keeps_the_yaw_coefficients_within_ten_percent(base, tr
     """60 s of doublets in light Dryden turbulence, default sensors, a segment wind: the yaw
     coefficients within the issue's 10 %, every estimate inside 3 corrected standard
     deviations (the drag and brake-lift ones are not within 10 %: docs/identification.md)."""
-    from mpc_parafoil.wind import wind_from_spec
+    from mpc_parafoil.world.wind import wind_from_spec
 
     wind = wind_from_spec(speed=3.0, from_deg=250.0, turbulence="light", seed=2, dt=0.02,
                           airspeed=7.0, duration=61.0, release_altitude=250.0, sink_rate=2.0)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import simulate
-from mpc_parafoil.integrators import reference_integrator, rk4_step, rk4_steps
 from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model.integrators import reference_integrator, rk4_step, rk4_steps
 
 X0 = np.array([0.0, 0.0, 300.0, 0.05, -0.02, 0.3, 7.0, 0.3, 2.0, 0.05, -0.1, 0.2])
 U = np.array([0.3, 0.6])

@@ -14,10 +14,15 @@ import pytest
 from numpy.testing import assert_allclose
 
 from mpc_parafoil import build_model, load_vehicle
-from mpc_parafoil.integrators import rk4_step, rk4_steps
 from mpc_parafoil.jit import HOST_FLAGS, CompileError, native
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import ControlSchedule, Simulator, release_state, simulate_batch
+from mpc_parafoil.model.integrators import rk4_step, rk4_steps
+from mpc_parafoil.simulation.simulate import (
+    ControlSchedule,
+    Simulator,
+    release_state,
+    simulate_batch,
+)
 
 
 def _compiles() -> bool:
@@ -112,7 +117,7 @@ def test_second_process_uses_the_disk_cache(tmp_path: Path) -> None:
     script = textwrap.dedent("""
         import time
         from mpc_parafoil import build_model, load_vehicle
-        from mpc_parafoil.simulate import Simulator
+        from mpc_parafoil.simulation.simulate import Simulator
         model = build_model(load_vehicle("warg-2006"), "rigid6")
         t0 = time.perf_counter()
         sim = Simulator(model, 0.01, compile=True)

@@ -8,7 +8,7 @@ import scipy.integrate
 import scipy.linalg
 
 from mpc_parafoil import ModelError, build_model, simulate, trim
-from mpc_parafoil.linearize import (
+from mpc_parafoil.analysis.linearize import (
     _body_to_wind,
     _wind_to_body,
     discretize,
@@ -18,7 +18,7 @@ from mpc_parafoil.linearize import (
     reduce,
 )
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.vehicle import load_vehicle
+from mpc_parafoil.model.vehicle import load_vehicle
 
 CASES = [
     ("warg-2006", "rigid6", 0.0, 0.0),

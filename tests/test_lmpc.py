@@ -11,7 +11,7 @@ from mpc_parafoil import build_model, load_vehicle, trim
 from mpc_parafoil.control import Fallback, LinearMPC, LinearMPCSettings, SolveStatus
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import Simulator
+from mpc_parafoil.simulation.simulate import Simulator
 
 KKT_TOL = 1e-4  # OSQP at eps 1e-6 with polishing: residuals of the scaled problem
 

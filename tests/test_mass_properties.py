@@ -1,4 +1,4 @@
-"""Inertia from components (mpc_parafoil.mass_properties) and the plausibility checks.
+"""Inertia from components (mpc_parafoil.model.mass_properties) and the plausibility checks.
 
 Every formula is checked against an independent computation: point clouds sampled over each part
 give the second moments by plain summation about their own centroid, so the closed forms, the
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, load_vehicle, trim
-from mpc_parafoil.dynamics.joint import two_body
-from mpc_parafoil.dynamics.rigid6 import apparent_mass_matrix, fluid_mass_matrix, mass_matrix
 from mpc_parafoil.errors import VehicleError, VehicleWarning
-from mpc_parafoil.mass_properties import (
+from mpc_parafoil.model.dynamics.joint import two_body
+from mpc_parafoil.model.dynamics.rigid6 import apparent_mass_matrix, fluid_mass_matrix, mass_matrix
+from mpc_parafoil.model.mass_properties import (
     CanopyFabric,
     LineFan,
     MassComponents,
@@ -31,7 +31,7 @@ from mpc_parafoil.mass_properties import (
     enclosed_air_matrix,
     fan_inertia,
 )
-from mpc_parafoil.vehicle import inertia_warnings, vehicle_from_dict
+from mpc_parafoil.model.vehicle import inertia_warnings, vehicle_from_dict
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 
@@ -232,7 +232,7 @@ def test_no_inertia_warning_on_consistent_vehicles(name: str) -> None:
 
 
 def test_cli_prints_each_warning_as_one_line(capsys: pytest.CaptureFixture[str]) -> None:
-    from mpc_parafoil.cli import main
+    from mpc_parafoil.cli.parser import main
 
     with warnings.catch_warnings():
         warnings.simplefilter("always", VehicleWarning)
@@ -245,7 +245,7 @@ def test_cli_prints_each_warning_as_one_line(capsys: pytest.CaptureFixture[str])
 
 
 def test_wrong_mass_fault_scales_the_parts() -> None:
-    from mpc_parafoil.faults import WrongMass
+    from mpc_parafoil.world.faults import WrongMass
 
     v = load_vehicle("warg-2006")
     heavy = WrongMass(factor=1.3).vehicle(v)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, trim
-from mpc_parafoil.linearize import linearize
+from mpc_parafoil.analysis.linearize import linearize
+from mpc_parafoil.analysis.modes import linear_report, modal_analysis
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.modes import linear_report, modal_analysis
-from mpc_parafoil.vehicle import load_vehicle
+from mpc_parafoil.model.vehicle import load_vehicle
 
 
 @pytest.mark.parametrize(

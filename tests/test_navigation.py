@@ -11,7 +11,7 @@ import scipy.stats
 from mpc_parafoil import SensorError, trim
 from mpc_parafoil.frames import dcm_body_from_ned
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.navigation import (
+from mpc_parafoil.world.navigation import (
     ExtendedKalmanFilter,
     NavConfig,
     PerfectNavigation,
@@ -195,8 +195,8 @@ def test_wind_estimate_converges_with_the_sensor_suite_on_the_plant(
 ) -> None:
     """Realistic loop: rigid6 plant at 10 ms, default sensors (GPS 0.5 s late), EKF at 50 ms,
     a steady 3 m/s wind from the west while turning."""
-    from mpc_parafoil.sensors import SensorSuite
-    from mpc_parafoil.simulate import Simulator
+    from mpc_parafoil.simulation.simulate import Simulator
+    from mpc_parafoil.world.sensors import SensorSuite
 
     wind = np.array([0.0, 3.0, 0.0])  # from 270 deg: blowing east
     tp = trim(rigid6, 0.0, 0.3)

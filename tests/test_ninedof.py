@@ -10,21 +10,21 @@ import pytest
 from scipy.integrate import cumulative_simpson
 
 from mpc_parafoil import ModelOptions, build_model, load_vehicle
-from mpc_parafoil.dynamics.joint import two_body
-from mpc_parafoil.dynamics.ninedof import (
+from mpc_parafoil.analysis.linearize import linearize, linearize_ninedof
+from mpc_parafoil.analysis.trim import trim, trim_ninedof
+from mpc_parafoil.errors import ModelError, SimulationError, TrimError, VehicleError
+from mpc_parafoil.frames import dcm_body_from_ned
+from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model.dynamics.joint import two_body
+from mpc_parafoil.model.dynamics.ninedof import (
     NINEDOF_STATE_NAMES,
     auxiliary_function,
     from_rigid6,
     to_rigid6,
 )
-from mpc_parafoil.errors import ModelError, SimulationError, TrimError, VehicleError
-from mpc_parafoil.frames import dcm_body_from_ned
-from mpc_parafoil.linearize import linearize, linearize_ninedof
-from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import ControlSchedule, Simulator, release_state
-from mpc_parafoil.trajectory import Trajectory
-from mpc_parafoil.trim import trim, trim_ninedof
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.vehicle import Vehicle
+from mpc_parafoil.simulation.simulate import ControlSchedule, Simulator, release_state
+from mpc_parafoil.simulation.trajectory import Trajectory
 
 
 def simulate_ninedof(model: ParafoilModel, x0: np.ndarray,

@@ -10,19 +10,19 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, simulate, trim
-from mpc_parafoil.autopilot import MPCAutopilot
-from mpc_parafoil.dynamics.ninedof import NINEDOF_STATE_NAMES, from_rigid6, to_rigid6
+from mpc_parafoil.analysis.linearize import linearize, linearize_ninedof
+from mpc_parafoil.analysis.trim import trim_ninedof
 from mpc_parafoil.errors import ModelError, SimulationError, TrimError
-from mpc_parafoil.flight import FlightLog, flight_metrics, fly
+from mpc_parafoil.flight.autopilot import MPCAutopilot
+from mpc_parafoil.flight.loop import FlightLog, flight_metrics, fly
 from mpc_parafoil.guidance.path import PathDatabase
-from mpc_parafoil.linearize import linearize, linearize_ninedof
 from mpc_parafoil.model import FORMULATIONS, STATE_NAMES, ParafoilModel
-from mpc_parafoil.navigation import ExtendedKalmanFilter, NavConfig
-from mpc_parafoil.sensors import SensorSuite
-from mpc_parafoil.simulate import Simulator, release_state
-from mpc_parafoil.trajectory import Trajectory
-from mpc_parafoil.trim import trim_ninedof
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.dynamics.ninedof import NINEDOF_STATE_NAMES, from_rigid6, to_rigid6
+from mpc_parafoil.model.vehicle import Vehicle
+from mpc_parafoil.simulation.simulate import Simulator, release_state
+from mpc_parafoil.simulation.trajectory import Trajectory
+from mpc_parafoil.world.navigation import ExtendedKalmanFilter, NavConfig
+from mpc_parafoil.world.sensors import SensorSuite
 
 # closed-loop tolerances (warg-2006, straight 100 m drop released 5 m beside the path)
 MISS_PERFECT = 0.5  # m, ninedof plant, perfect navigation (measured 0.07 m)
@@ -188,7 +188,7 @@ def test_wind_axes_need_twelve_states(warg9: ParafoilModel) -> None:
 
 # ------------------------------------------------------------------------------ command line
 def test_command_line_trims_and_linearizes_ninedof(capsys) -> None:
-    from mpc_parafoil.cli import EXIT_OK, main
+    from mpc_parafoil.cli.parser import EXIT_OK, main
 
     assert main(["trim", "--formulation", "ninedof", "--aileron", "0.3", "--json"]) == EXIT_OK
     point = json.loads(capsys.readouterr().out)
@@ -201,7 +201,7 @@ def test_command_line_trims_and_linearizes_ninedof(capsys) -> None:
 
 @pytest.mark.slow  # about 30 s, most of it drawing the figures
 def test_command_line_simulates_ninedof(tmp_path, capsys, warg9: ParafoilModel) -> None:
-    from mpc_parafoil.cli import EXIT_OK, main
+    from mpc_parafoil.cli.parser import EXIT_OK, main
 
     out = tmp_path / "sim"
     argv = ["simulate", "--formulation", "ninedof", "--duration", "2", "--compare", "--json",
@@ -294,7 +294,7 @@ def test_default_window_drop_with_the_ninedof_plant(rigid6: ParafoilModel,
                                                     warg9: ParafoilModel) -> None:
     """The guided drop flown by the rigid6 linear MPC against the two-body plant, perfect
     navigation: through the window, within a few centimetres of the rigid6 plant's crossing."""
-    from mpc_parafoil.drop import DropScenario, run_drop
+    from mpc_parafoil.flight.drop import DropScenario, run_drop
 
     rigid = run_drop(DropScenario(), "lmpc", model=rigid6).metrics
     two_body = run_drop(DropScenario(), "lmpc", model=rigid6, plant=warg9)

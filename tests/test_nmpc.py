@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from mpc_parafoil.analysis.stiffness import StepLimit, rk4_growth
+from mpc_parafoil.analysis.trim import TrimPoint, trim
 from mpc_parafoil.control.base import Fallback, SolveStatus
 from mpc_parafoil.control.lmpc import LinearMPC, LinearMPCSettings
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC, stable_substeps
 from mpc_parafoil.errors import SolverError
-from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.model import ParafoilModel, build_model
-from mpc_parafoil.stiffness import StepLimit, rk4_growth
-from mpc_parafoil.trim import TrimPoint, trim
-from mpc_parafoil.vehicle import load_vehicle
+from mpc_parafoil.model.integrators import rk4_step
+from mpc_parafoil.model.vehicle import load_vehicle
 
 N, DT = 10, 0.25
 KKT_TOL = 1e-6  # both residuals of every solve reported SOLVED
@@ -304,8 +304,8 @@ def test_nmpc_autopilot_lands_on_a_ground_target() -> None:
     """Released 20 m above a straight path to a ground point, 5 m right of it and 20 deg off
     its track: the NMPC autopilot joins the path and lands on its end point."""
     from mpc_parafoil import build_model, load_vehicle, trim
-    from mpc_parafoil.autopilot import NMPCAutopilot
-    from mpc_parafoil.flight import fly
+    from mpc_parafoil.flight.autopilot import NMPCAutopilot
+    from mpc_parafoil.flight.loop import fly
     from mpc_parafoil.guidance.path import PathDatabase
 
     model = build_model(load_vehicle("warg-2006"), "rigid6")

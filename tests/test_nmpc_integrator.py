@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, load_vehicle
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.collocation import CollocationSettings, collocation_interval
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
-from mpc_parafoil.drop import DropScenario, run_drop
 from mpc_parafoil.errors import SolverError
+from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.trim import trim
 
 
 @pytest.fixture(scope="module")

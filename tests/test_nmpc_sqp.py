@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.control.base import SolveStatus
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
-from mpc_parafoil.integrators import rk4_step
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.trim import trim
+from mpc_parafoil.model.integrators import rk4_step
 
 DT, N, STEPS = 0.25, 20, 4
 WIND = np.array([1.0, 0.5, 0.0])

@@ -7,12 +7,12 @@ import dataclasses
 import numpy as np
 from numpy.testing import assert_array_equal
 
+from mpc_parafoil.analysis.performance import STALL_FRACTION, performance
+from mpc_parafoil.analysis.polar import glide_polar
+from mpc_parafoil.analysis.stiffness import rk4_step_limit
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.model import build_model
-from mpc_parafoil.performance import STALL_FRACTION, performance
-from mpc_parafoil.polar import glide_polar
-from mpc_parafoil.simulate import Simulator
-from mpc_parafoil.stiffness import rk4_step_limit
-from mpc_parafoil.trim import trim
+from mpc_parafoil.simulation.simulate import Simulator
 
 
 def test_one_performance_per_model_and_each_item_once(rigid6) -> None:

@@ -15,7 +15,7 @@ import pytest
 from numpy.testing import assert_allclose
 from PIL import Image
 
-from mpc_parafoil.flight import FlightLog
+from mpc_parafoil.flight.loop import FlightLog
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import GroundTarget, WindowTarget
 from mpc_parafoil.plots import PlotError

@@ -1,7 +1,8 @@
 """Glide polar and steady-turn tables: agreement with single trims, physics, limits, validation.
 
 Sweeps are short (6 brakes, 9 ailerons) to keep the run fast; every row is a full trim, so the
-agreement with single :func:`~mpc_parafoil.trim.trim` calls is checked to 1e-9 (SI units, rad).
+agreement with single :func:`~mpc_parafoil.analysis.trim.trim` calls is checked to 1e-9 (SI units,
+rad).
 """
 
 from __future__ import annotations
@@ -15,13 +16,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpc_parafoil import polar as polar_module
+from mpc_parafoil.analysis import polar as polar_module
+from mpc_parafoil.analysis.polar import GlidePolar, TurnPerformance, glide_polar, turn_performance
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.errors import ModelError, TrimError
 from mpc_parafoil.model import ParafoilModel, build_model
+from mpc_parafoil.model.vehicle import load_vehicle
 from mpc_parafoil.plots import POLAR_FIGURE_NAMES, PlotError, plot_polar
-from mpc_parafoil.polar import GlidePolar, TurnPerformance, glide_polar, turn_performance
-from mpc_parafoil.trim import trim
-from mpc_parafoil.vehicle import load_vehicle
 
 TOL = 1e-9  # agreement of a swept row with a single trim, SI units and rad
 BRAKES = np.linspace(0.0, 1.0, 6)

@@ -17,6 +17,7 @@ import scipy.signal
 from numpy.testing import assert_allclose, assert_array_equal
 
 from mpc_parafoil import SolverError, build_model, glide_polar, linearize, load_vehicle, trim
+from mpc_parafoil.analysis.linearize import wind_axes_state
 from mpc_parafoil.control.base import Fallback, SolveStatus
 from mpc_parafoil.control.pole_placement import (
     LAT,
@@ -30,8 +31,7 @@ from mpc_parafoil.control.pole_placement import (
 )
 from mpc_parafoil.errors import ModelError
 from mpc_parafoil.frames import dcm_body_from_ned
-from mpc_parafoil.linearize import wind_axes_state
-from mpc_parafoil.simulate import Simulator
+from mpc_parafoil.simulation.simulate import Simulator
 
 POLE_TOL = 1e-6
 SS_TOL = 1e-3  # rad

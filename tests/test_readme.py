@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from readme_commands import DOCS, ROOT, commands
 
-from mpc_parafoil import cli
 from mpc_parafoil._argtypes import UsageError
+from mpc_parafoil.cli import parser as cli
 
 CASES = [pytest.param(doc, argv, id=f"{doc}:{' '.join(argv)[:60]}")
          for doc in DOCS for argv in commands(doc)]

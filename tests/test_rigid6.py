@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, simulate
-from mpc_parafoil.apparent_mass import lissaman_brown
-from mpc_parafoil.dynamics.rigid6 import apparent_mass_matrix, mass_matrix
 from mpc_parafoil.frames import dcm_body_from_ned
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.vehicle import load_vehicle
+from mpc_parafoil.model.apparent_mass import lissaman_brown
+from mpc_parafoil.model.dynamics.rigid6 import apparent_mass_matrix, mass_matrix
+from mpc_parafoil.model.vehicle import load_vehicle
 
 VEHICLES = ["warg-2006", "snowflake"]  # the seed vehicle is too stiff for RK4 at 0.01 s
 

@@ -7,7 +7,7 @@ import pytest
 
 from mpc_parafoil import ModelOptions, build_model, simulate
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.vehicle import Vehicle
 
 
 def _glide(model: ParafoilModel, x_release: np.ndarray, t_final: float = 40.0):

@@ -15,9 +15,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from mpc_parafoil import ModelError, ModelOptions, build_model, load_vehicle, trim
-from mpc_parafoil.apparent_mass import lissaman_brown
-from mpc_parafoil.linearize import WIND_STATES, linearize
-from mpc_parafoil.seed_linear import (
+from mpc_parafoil.analysis.linearize import WIND_STATES, linearize
+from mpc_parafoil.analysis.seed_linear import (
     AGREE_RTOL,
     CLOSE_RTOL,
     CORRECTIONS,
@@ -32,6 +31,7 @@ from mpc_parafoil.seed_linear import (
     subblock_polynomials,
     trace_seed_elements,
 )
+from mpc_parafoil.model.apparent_mass import lissaman_brown
 
 ROOT = Path(__file__).resolve().parents[1]
 # closed form against CasADi: relative to max(1, |entry|); entries go up to ~3e3

@@ -20,9 +20,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from mpc_parafoil import sensors
 from mpc_parafoil.errors import SensorError
-from mpc_parafoil.sensors import (
+from mpc_parafoil.world import sensors
+from mpc_parafoil.world.sensors import (
     AHRS,
     GPS,
     MEASUREMENT_KINDS,

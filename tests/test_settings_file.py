@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from mpc_parafoil.codegen.command import load_settings
-from mpc_parafoil.drop import DropScenario
 from mpc_parafoil.errors import SettingsError
-from mpc_parafoil.settings_file import load_settings_file
+from mpc_parafoil.flight.drop import DropScenario
+from mpc_parafoil.flight.settings_file import load_settings_file
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "solvers" / "examples"
 

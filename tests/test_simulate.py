@@ -15,7 +15,7 @@ from mpc_parafoil import (
     simulate_batch,
 )
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import Simulator, release_state
+from mpc_parafoil.simulation.simulate import Simulator, release_state
 
 
 def test_stops_at_the_ground_on_the_exact_altitude(rigid6: ParafoilModel) -> None:

@@ -1,4 +1,4 @@
-"""RK4 stability limits from the modes of a model's trims (mpc_parafoil.stiffness)."""
+"""RK4 stability limits from the modes of a model's trims (mpc_parafoil.analysis.stiffness)."""
 
 from __future__ import annotations
 
@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 
 from mpc_parafoil import build_model, load_vehicle
-from mpc_parafoil.errors import TrimError
-from mpc_parafoil.integrators import rk4_step
-from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.stiffness import (
+from mpc_parafoil.analysis.stiffness import (
     FAST_MODE_LIMIT,
     RK4_REAL_LIMIT,
     fast_mode_warnings,
     rk4_growth,
     rk4_step_limit,
 )
-from mpc_parafoil.trim import trim
+from mpc_parafoil.analysis.trim import trim
+from mpc_parafoil.errors import TrimError
+from mpc_parafoil.model import ParafoilModel
+from mpc_parafoil.model.integrators import rk4_step
 
 
 @pytest.fixture(scope="module")

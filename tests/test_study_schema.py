@@ -244,7 +244,7 @@ def test_journal_drops_a_cut_line_and_formats(tmp_path: Path) -> None:
 
 
 def test_nmpc_settings_table(tmp_path: Path) -> None:
-    from mpc_parafoil import drop
+    from mpc_parafoil.flight import drop
 
     if "nmpc" not in drop.CONTROLLERS:
         pytest.skip("no nmpc controller in this checkout")

@@ -7,7 +7,7 @@ import pytest
 
 from mpc_parafoil import TrimError, build_model, simulate, trim
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.vehicle import load_vehicle
+from mpc_parafoil.model.vehicle import load_vehicle
 
 CASES = [
     ("warg-2006", "rigid6", 0.0, 0.0),

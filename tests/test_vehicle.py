@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mpc_parafoil.errors import VehicleError
-from mpc_parafoil.vehicle import (
+from mpc_parafoil.model.vehicle import (
     DEFAULT_VEHICLE,
     Vehicle,
     available_vehicles,

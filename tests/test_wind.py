@@ -22,12 +22,13 @@ from scipy.integrate import quad
 from scipy.linalg import expm
 from scipy.signal import welch
 
-from mpc_parafoil import simulate, wind
+from mpc_parafoil import simulate
 from mpc_parafoil.errors import WindError
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.simulate import release_state
-from mpc_parafoil.turbulence import _first_order, _second_order
-from mpc_parafoil.wind import (
+from mpc_parafoil.simulation.simulate import release_state
+from mpc_parafoil.world import wind
+from mpc_parafoil.world.turbulence import _first_order, _second_order
+from mpc_parafoil.world.wind import (
     FT,
     KNOT,
     LEVELS,

@@ -8,8 +8,9 @@ builds, runs the seeded rows through C and Python and prints the comparison as J
 written to ``check.json`` in the output folder).
 
 Without ``--settings`` the library is the controller ``mpc-parafoil drop`` flies
-(:class:`~mpc_parafoil.drop.DropScenario`'s ``lmpc`` / ``nmpc``: 0.25 s steps over 20). A
-``--settings`` TOML file (:mod:`mpc_parafoil.settings_file`, the format of ``drop --settings``;
+(:class:`~mpc_parafoil.flight.drop.DropScenario`'s ``lmpc`` / ``nmpc``: 0.25 s steps over 20). A
+``--settings`` TOML file (:mod:`mpc_parafoil.flight.settings_file`, the format of ``drop
+--settings``;
 ``solvers/examples/lmpc.toml`` and ``nmpc.toml`` spell the defaults out) changes fields of it:
 those of :class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
 :class:`~mpc_parafoil.control.nmpc.NMPCSettings`, in an ``[lmpc]`` / ``[nmpc]`` table or at the
@@ -43,7 +44,7 @@ def add_parser(subparsers: Any) -> None:
     subparsers : argparse action
         The top-level parser's subcommands.
     """
-    from mpc_parafoil.vehicle import DEFAULT_VEHICLE
+    from mpc_parafoil.model.vehicle import DEFAULT_VEHICLE
 
     p = subparsers.add_parser(
         "codegen", help="generate the onboard C library of a controller",
@@ -84,7 +85,8 @@ def load_settings(controller: str, path: Path | None) -> Any:
     controller : {"lmpc", "nmpc"}
         Which settings class.
     path : Path, optional
-        TOML file (:mod:`mpc_parafoil.settings_file`): the fields in a ``[lmpc]`` / ``[nmpc]``
+        TOML file (:mod:`mpc_parafoil.flight.settings_file`): the fields in a ``[lmpc]`` /
+        ``[nmpc]``
         table or at the top level; its other blocks are checked, not used.
 
     Raises
@@ -92,8 +94,8 @@ def load_settings(controller: str, path: Path | None) -> Any:
     MpcParafoilError
         If the file cannot be read, holds an unknown field or a bad value.
     """
-    from mpc_parafoil.drop import DropScenario
-    from mpc_parafoil.settings_file import load_settings_file
+    from mpc_parafoil.flight.drop import DropScenario
+    from mpc_parafoil.flight.settings_file import load_settings_file
 
     if path is None:
         return getattr(DropScenario(), controller)
@@ -114,10 +116,10 @@ def _command_line(args: argparse.Namespace, out: Path) -> str:
 
 
 def _work(args: argparse.Namespace) -> dict[str, Any]:
+    from mpc_parafoil.analysis.stiffness import warn_fast_modes
     from mpc_parafoil.codegen import common
     from mpc_parafoil.model import build_model
-    from mpc_parafoil.stiffness import warn_fast_modes
-    from mpc_parafoil.vehicle import load_vehicle
+    from mpc_parafoil.model.vehicle import load_vehicle
 
     settings = load_settings(args.controller, args.settings)
     out = args.out if args.out is not None else Path("solvers") / "generated" / args.controller

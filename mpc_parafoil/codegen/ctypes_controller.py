@@ -4,8 +4,8 @@
 offer the ``solve(...) -> StepResult``, ``reset()``, ``settings`` and ``fallbacks`` of
 :class:`~mpc_parafoil.control.lmpc.LinearMPC` and :class:`~mpc_parafoil.control.nmpc.
 NonlinearMPC`, so the autopilots fly the generated code itself: :func:`use_c_controller` puts one
-into an :class:`~mpc_parafoil.autopilot.MPCAutopilot` or
-:class:`~mpc_parafoil.autopilot.NMPCAutopilot`.
+into an :class:`~mpc_parafoil.flight.autopilot.MPCAutopilot` or
+:class:`~mpc_parafoil.flight.autopilot.NMPCAutopilot`.
 
 Each instance loads its own copy of the shared library (the library's workspace is static, one
 per loaded copy), so several instances do not share state.
@@ -319,7 +319,7 @@ def _design(settings: Any) -> dict[str, Any]:
 
 
 def run_drop_with(scenario: Any, controller: Any, model: ParafoilModel | None = None) -> Any:
-    """:func:`~mpc_parafoil.drop.run_drop` of ``scenario`` with ``controller`` in the loop.
+    """:func:`~mpc_parafoil.flight.drop.run_drop` of ``scenario`` with ``controller`` in the loop.
 
     The drop's autopilot (``lmpc`` for a heading-MPC-like controller, ``nmpc`` for an NMPC-like
     one) is built as usual and its MPC replaced by ``controller`` (:func:`use_c_controller`'s
@@ -339,9 +339,9 @@ def run_drop_with(scenario: Any, controller: Any, model: ParafoilModel | None = 
     Returns
     -------
     DropResult
-        As :func:`~mpc_parafoil.drop.run_drop`.
+        As :func:`~mpc_parafoil.flight.drop.run_drop`.
     """
-    from mpc_parafoil import drop
+    from mpc_parafoil.flight import drop
 
     lateral = isinstance(controller, CLinearMPC) or isinstance(
         getattr(controller, "settings", None), LinearMPCSettings)

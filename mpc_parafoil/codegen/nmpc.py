@@ -45,6 +45,7 @@ import numpy.typing as npt
 import osqp
 import scipy.sparse as sp
 
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.codegen import nmpc_daqp_c as daqp_c
 from mpc_parafoil.codegen.common import (
     FINITE_ALL_C,
@@ -59,7 +60,6 @@ from mpc_parafoil.codegen.nmpc_c import ACCEPT_C, SOURCE, SUPPORT_C, c_array, he
 from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
 from mpc_parafoil.control.nmpc_qp import CONDENSED_OUTPUTS, box_rows
 from mpc_parafoil.model import ParafoilModel
-from mpc_parafoil.trim import trim
 
 __all__ = [
     "check", "closed_loop_rows", "embedded_solver", "generate", "python_steps", "python_twin",

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     import casadi as ca
     import scipy.sparse as sp
 
-    from mpc_parafoil.navigation import Estimate
+    from mpc_parafoil.world.navigation import Estimate
 
 __all__ = [
     "AttitudeReference", "Controller", "Fallback", "LateralReference", "LinearMPCProblem",

@@ -17,8 +17,8 @@ import numpy as np
 import numpy.typing as npt
 import scipy.signal
 
+from mpc_parafoil.analysis.linearize import WIND_STATES, LinearModel
 from mpc_parafoil.errors import SolverError
-from mpc_parafoil.linearize import WIND_STATES, LinearModel
 
 __all__ = [
     "AUGMENTED_STATES",
@@ -295,7 +295,7 @@ def default_poles(lin: LinearModel, bandwidth: float = 0.5, damping: float = 0.8
     Parameters
     ----------
     lin : LinearModel
-        Continuous wind-axes model (states :data:`~mpc_parafoil.linearize.WIND_STATES`).
+        Continuous wind-axes model (states :data:`~mpc_parafoil.analysis.linearize.WIND_STATES`).
     bandwidth : float
         Natural frequency of the placed slow poles, rad/s.
     damping : float

@@ -2,7 +2,7 @@
 
 Model: the discrete (ZOH) reduced lateral model ``x = [phi, psi, p, r]``, input ``delta_a``, from
 the exact linearization of the model about a straight glide
-(:func:`~mpc_parafoil.linearize.lateral_model`, residualized). Over ``N`` steps of ``dt``:
+(:func:`~mpc_parafoil.analysis.linearize.lateral_model`, residualized). Over ``N`` steps of ``dt``:
 
 .. math::
     \\min \\sum_{k=1}^{N} q_k (\\psi_{d,k} - \\psi_k)^2 + q_\\phi \\phi_k^2
@@ -45,6 +45,8 @@ import osqp
 import scipy.sparse as sp
 
 from mpc_parafoil._checks import is_finite, is_integer, short_repr
+from mpc_parafoil.analysis.linearize import LinearModel, lateral_model, linearize
+from mpc_parafoil.analysis.performance import performance
 from mpc_parafoil.control.base import (
     LateralReference,
     LinearMPCProblem,
@@ -54,12 +56,10 @@ from mpc_parafoil.control.base import (
     shift_plan,
 )
 from mpc_parafoil.errors import SolverError
-from mpc_parafoil.linearize import LinearModel, lateral_model, linearize
 from mpc_parafoil.model import STATE_NAMES, ParafoilModel
-from mpc_parafoil.performance import performance
 
 if TYPE_CHECKING:
-    from mpc_parafoil.navigation import Estimate
+    from mpc_parafoil.world.navigation import Estimate
 
 __all__ = ["LATERAL_INDICES", "STATES", "LateralStep", "LinearMPC", "LinearMPCSettings"]
 

@@ -69,6 +69,7 @@ import numpy.typing as npt
 import osqp
 import scipy.sparse as sp
 
+from mpc_parafoil.analysis.performance import performance
 from mpc_parafoil.collocation import CollocationSettings, collocation_interval
 from mpc_parafoil.control.base import (
     NMPCProblem,
@@ -86,10 +87,9 @@ from mpc_parafoil.control.nmpc_settings import (
 from mpc_parafoil.control.nmpc_solve import NMPCIterations
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES, ParafoilModel
-from mpc_parafoil.performance import performance
 
 if TYPE_CHECKING:
-    from mpc_parafoil.navigation import Estimate
+    from mpc_parafoil.world.navigation import Estimate
 
 __all__ = ["NMPCSettings", "NonlinearMPC", "PathStep", "parameter_layout", "stable_substeps"]
 

@@ -13,9 +13,9 @@ from typing import Any, Literal
 import numpy as np
 
 from mpc_parafoil._checks import is_finite, is_integer, short_repr
+from mpc_parafoil.analysis.stiffness import StepLimit
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES
-from mpc_parafoil.stiffness import StepLimit
 
 __all__ = ["INTEGRATORS", "PARAMETERS", "NMPCSettings", "parameter_layout", "stable_substeps"]
 
@@ -59,7 +59,7 @@ class NMPCSettings:
         RK4 sub-steps per interval; 0 (default) picks ``ceil(dt / 0.0625 s)`` (4 at 0.25 s),
         or more where the model is stiffer: at most 85 % of its RK4 stability limit. The
         controller computes that limit from the modes of the model's trims in the brake box
-        (:func:`~mpc_parafoil.stiffness.rk4_step_limit`; for warg-2006 the roll-yaw mode,
+        (:func:`~mpc_parafoil.analysis.stiffness.rk4_step_limit`; for warg-2006 the roll-yaw mode,
         16.7 1/s in the tightest turn without symmetric brake, limits the step to 0.168 s, for
         ``warg-2006-seed-inertia`` its 119 1/s yaw damping to 23.3 ms, which asks for 13) and
         rejects a set value beyond it. Used by ``integrator="rk4"`` only.

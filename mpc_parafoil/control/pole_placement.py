@@ -1,11 +1,12 @@
 """Pole placement with integral action (Davison), the seed's section 6.5.1.
 
-Plant: the exact wind-axes linearization (:func:`~mpc_parafoil.linearize.linearize`,
+Plant: the exact wind-axes linearization (:func:`~mpc_parafoil.analysis.linearize.linearize`,
 ``axes="wind"``, navigation states dropped) about the straight glide at the design brake,
 ``z = [VT, beta, alpha, phi, theta, psi, Ps, Q, Rs]``, inputs ``u = [delta_s, delta_a]`` (the
 seed's ``[delta_f, delta_a]``). Outputs (seed eq. 6.53) ``y = C z = [alpha, psi]``: ``alpha`` is
 the wind-axes angle of attack ``atan2(w, u)`` of the mass-centre air velocity (the body angle,
-about 10 deg above the canopy angle from the chord that :class:`~mpc_parafoil.trim.TrimPoint`
+about 10 deg above the canopy angle from the chord that
+:class:`~mpc_parafoil.analysis.trim.TrimPoint`
 reports), ``psi`` the heading. The seed calls the second output the track; its ``C`` picks the
 heading, which differs from the track by the crab angle in wind.
 
@@ -38,6 +39,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil.analysis.linearize import (
+    WIND_STATES,
+    LinearModel,
+    discretize,
+    linearize,
+    wind_axes_state,
+)
+from mpc_parafoil.analysis.performance import performance
+from mpc_parafoil.analysis.polar import GlidePolar
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.control.base import AttitudeReference, Fallback, SolveStatus, StepResult
 from mpc_parafoil.control.davison import (
     AUGMENTED_STATES,
@@ -55,14 +66,10 @@ from mpc_parafoil.control.davison import (
 from mpc_parafoil.control.pole_placement_settings import PolePlacementSettings
 from mpc_parafoil.errors import ModelError, SolverError
 from mpc_parafoil.frames import dcm_body_from_ned
-from mpc_parafoil.linearize import WIND_STATES, LinearModel, discretize, linearize, wind_axes_state
 from mpc_parafoil.model import STATE_NAMES, ParafoilModel
-from mpc_parafoil.performance import performance
-from mpc_parafoil.polar import GlidePolar
-from mpc_parafoil.trim import trim
 
 if TYPE_CHECKING:
-    from mpc_parafoil.navigation import Estimate
+    from mpc_parafoil.world.navigation import Estimate
 
 __all__ = [
     "AUGMENTED_STATES",
@@ -101,7 +108,8 @@ def alpha_for_glide_ratio(model: ParafoilModel, glide_ratio: float,
     glide_ratio : float
         Wanted still-air glide ratio (horizontal over vertical speed).
     polar : GlidePolar, optional
-        A polar of ``model`` (default: :func:`~mpc_parafoil.polar.glide_polar` of it, 11 trims).
+        A polar of ``model`` (default: :func:`~mpc_parafoil.analysis.polar.glide_polar` of it, 11
+        trims).
 
     Returns
     -------

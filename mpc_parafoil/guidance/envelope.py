@@ -19,9 +19,9 @@ import numpy as np
 import numpy.typing as npt
 
 from mpc_parafoil._checks import float_array, is_finite, is_real, short_repr
+from mpc_parafoil.analysis.polar import GlidePolar, TurnPerformance
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import _vec3
-from mpc_parafoil.polar import GlidePolar, TurnPerformance
 
 __all__ = ["GlideEnvelope", "glide_limits", "wind_triangle"]
 

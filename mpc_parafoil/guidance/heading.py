@@ -35,7 +35,7 @@ from mpc_parafoil.guidance.inputs import (
 )
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
 from mpc_parafoil.guidance.path import PathDatabase
-from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.world.navigation import Estimate
 
 __all__ = ["METHODS", "HeadingReference", "heading_reference", "smoothed_track"]
 

@@ -14,7 +14,7 @@ import numpy.typing as npt
 
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.envelope import wind_triangle
-from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.world.navigation import Estimate
 
 __all__ = [
     "VehicleInput",

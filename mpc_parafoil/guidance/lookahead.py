@@ -50,7 +50,7 @@ from mpc_parafoil.guidance.inputs import check_airspeed, fly_track, vehicle_inpu
 from mpc_parafoil.guidance.inputs import wind_triangle_xy as wind_triangle_xy
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
 from mpc_parafoil.guidance.path import PathDatabase
-from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.world.navigation import Estimate
 
 __all__ = [
     "LookaheadCommand",

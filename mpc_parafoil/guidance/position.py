@@ -28,7 +28,7 @@ from mpc_parafoil.guidance.horizon import (
 from mpc_parafoil.guidance.inputs import VehicleInput, check_airspeed, vehicle_input
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
 from mpc_parafoil.guidance.path import PathDatabase
-from mpc_parafoil.navigation import Estimate
+from mpc_parafoil.world.navigation import Estimate
 
 __all__ = ["PositionReference", "position_reference"]
 

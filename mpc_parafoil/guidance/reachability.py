@@ -33,10 +33,10 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
+from mpc_parafoil.analysis.polar import GlidePolar, TurnPerformance
 from mpc_parafoil.guidance._common import Array, _t, _vec3
 from mpc_parafoil.guidance.targets import Target, WindowTarget
 from mpc_parafoil.guidance.turn_budget import TurnBudget
-from mpc_parafoil.polar import GlidePolar, TurnPerformance
 
 if TYPE_CHECKING:
     from mpc_parafoil.model import ParafoilModel
@@ -269,7 +269,7 @@ class ReachabilityCheck:
 
 def default_check(model: ParafoilModel) -> tuple[ReachabilityCheck, TurnBudget]:
     """The check of a ``rigid6`` model with the default settings, and its budget."""
-    from mpc_parafoil.polar import glide_polar, turn_performance
+    from mpc_parafoil.analysis.polar import glide_polar, turn_performance
 
     budget = TurnBudget.from_model(model)
     return ReachabilityCheck(glide_polar(model), turn_performance(model), budget), budget

@@ -26,9 +26,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mpc_parafoil._checks import float_array, is_finite, short_repr
+from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import Array
-from mpc_parafoil.trim import trim
 
 if TYPE_CHECKING:
     from mpc_parafoil.guidance.envelope import GlideEnvelope

@@ -31,7 +31,7 @@ from mpc_parafoil.identification.logfile import FlightLogData
 from mpc_parafoil.identification.parametric import CHANNELS, ParametricModel
 from mpc_parafoil.identification.params import Parameter, resolve_parameters
 from mpc_parafoil.identification.shooting import SegmentRunner
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.vehicle import Vehicle
 
 __all__ = ["IdentificationResult", "IdentifySettings", "ParameterEstimate", "identify",
            "resimulate"]

@@ -29,9 +29,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import least_squares
 
+from mpc_parafoil.analysis.linearize import LinearModel
 from mpc_parafoil.errors import IdentificationError
 from mpc_parafoil.identification.logfile import FlightLogData
-from mpc_parafoil.linearize import LinearModel
 
 __all__ = ["LateralFit", "fit_lateral", "lateral_linear_model", "lateral_mpc", "simulate_rate"]
 

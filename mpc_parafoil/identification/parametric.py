@@ -19,10 +19,11 @@ estimator needs the same dynamics as a function of the parameters it estimates. 
 
 The constructor checks both claims numerically at a test point against ``build_model`` of the
 moved vehicle and refuses (``ModelError``) when they do not hold to 1e-9. The brake actuator of
-:mod:`mpc_parafoil.actuator` (exact first-order lag, then the rate limit) is written here as a
+:mod:`mpc_parafoil.world.actuator` (exact first-order lag, then the rate limit) is written here as a
 CasADi step so that ``actuator.time_constant`` can be estimated; the plant sees the deflection
-after the actuator step, as in :func:`~mpc_parafoil.flight.fly`. The RK4 step is
-:func:`~mpc_parafoil.integrators.rk4_step` of the model with the parameters appended to the state
+after the actuator step, as in :func:`~mpc_parafoil.flight.loop.fly`. The RK4 step is
+:func:`~mpc_parafoil.model.integrators.rk4_step` of the model with the parameters appended to the
+state
 (with zero derivative).
 """
 
@@ -38,10 +39,10 @@ import numpy.typing as npt
 
 from mpc_parafoil.errors import ModelError
 from mpc_parafoil.identification.params import Parameter, apply_parameters
-from mpc_parafoil.integrators import rk4_step
-from mpc_parafoil.measurements import measurement_model
 from mpc_parafoil.model import ParafoilModel, build_model
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.integrators import rk4_step
+from mpc_parafoil.model.vehicle import Vehicle
+from mpc_parafoil.world.measurements import measurement_model
 
 __all__ = ["CHANNELS", "CHANNEL_UNITS", "NZ", "ParametricModel", "theta_symbol"]
 
@@ -132,7 +133,7 @@ class ParametricModel:
 
     # ------------------------------------------------------------------ construction
     def _dynamics_function(self) -> ca.Function:
-        from mpc_parafoil.dynamics.rigid6 import mass_matrix
+        from mpc_parafoil.model.dynamics.rigid6 import mass_matrix
 
         x, u, w = ca.SX.sym("x", 12), ca.SX.sym("u", 2), ca.SX.sym("wind", 3)
         th = theta_symbol(self.n_params)

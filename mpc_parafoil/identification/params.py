@@ -2,7 +2,7 @@
 
 Estimable: every numeric field of the vehicle's ``[aero]`` section (named bare, ``CD0``, or as
 ``aero.CD0``), the total mass ``mass.mass`` and the brake lag ``actuator.time_constant``. The
-bounds are those the vehicle schema (:mod:`mpc_parafoil.vehicle`) enforces: ``CY_beta <= 0``,
+bounds are those the vehicle schema (:mod:`mpc_parafoil.model.vehicle`) enforces: ``CY_beta <= 0``,
 ``mass > 0`` and ``time_constant >= 0``; every other coefficient is unbounded.
 """
 
@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from mpc_parafoil.errors import IdentificationError
-from mpc_parafoil.vehicle import AeroCoefficients, Vehicle
+from mpc_parafoil.model.vehicle import AeroCoefficients, Vehicle
 
 __all__ = ["Parameter", "apply_parameters", "parameter_names", "resolve_parameters"]
 

@@ -21,13 +21,13 @@ from mpc_parafoil.errors import IdentificationError
 from mpc_parafoil.frames import dcm_body_from_ned
 from mpc_parafoil.identification.logfile import FlightLogData
 from mpc_parafoil.identification.parametric import CHANNELS
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.vehicle import Vehicle
 
 __all__ = ["DEFAULT_SIGMA", "Segment", "initial_states", "make_segments", "wind_guess"]
 
 Array = npt.NDArray[np.float64]
 _DEG = np.pi / 180.0
-#: Starting 1-sigma of each channel (the defaults of mpc_parafoil.sensors; airspeed assumed).
+#: Starting 1-sigma of each channel (the defaults of mpc_parafoil.world.sensors; airspeed assumed).
 DEFAULT_SIGMA = np.array([2.0, 2.0, 3.0, 0.1, 0.1, 0.2, 0.1 * _DEG, 0.1 * _DEG, 0.5 * _DEG,
                           0.1 * _DEG, 0.1 * _DEG, 0.1 * _DEG, 0.3])
 _PSI = CHANNELS.index("psi")
@@ -94,7 +94,7 @@ def initial_states(log: FlightLogData, rows: Sequence[int], wind: Array,
     The brake deflections come from running the vehicle's actuator on the commands from the
     first row (deflection = command there).
     """
-    from mpc_parafoil.actuator import Actuator
+    from mpc_parafoil.world.actuator import Actuator
 
     t = log.t
     at = t[list(rows)]

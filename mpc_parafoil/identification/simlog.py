@@ -1,11 +1,13 @@
 """Simulated flight logs in the identification format: manoeuvres flown through the sensors.
 
 :func:`simulate_log` flies commands open loop through the vehicle's actuator
-(:class:`~mpc_parafoil.actuator.Actuator`), the plant (:class:`~mpc_parafoil.simulate.Simulator`)
-and a wind field, samples :class:`~mpc_parafoil.sensors.SensorSuite` at every step and writes each
+(:class:`~mpc_parafoil.world.actuator.Actuator`), the plant
+(:class:`~mpc_parafoil.simulation.simulate.Simulator`)
+and a wind field, samples :class:`~mpc_parafoil.world.sensors.SensorSuite` at every step and writes
+each
 reading into the row of the time it is valid for (as a logger stamps GPS fixes with their own
 time). :func:`log_from_states` does the sampling for any recorded state history, e.g. the true
-states of a guided drop (:class:`~mpc_parafoil.flight.FlightLog` ``t``, ``x``, ``u_cmd``).
+states of a guided drop (:class:`~mpc_parafoil.flight.loop.FlightLog` ``t``, ``x``, ``u_cmd``).
 """
 
 from __future__ import annotations
@@ -17,14 +19,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from mpc_parafoil.actuator import Actuator
 from mpc_parafoil.errors import IdentificationError
 from mpc_parafoil.identification.logfile import FlightLogData, write_log
 from mpc_parafoil.identification.parametric import CHANNELS
 from mpc_parafoil.model import build_model
-from mpc_parafoil.sensors import SensorSuite
-from mpc_parafoil.simulate import Simulator, release_state, wind_function
-from mpc_parafoil.vehicle import Vehicle
+from mpc_parafoil.model.vehicle import Vehicle
+from mpc_parafoil.simulation.simulate import Simulator, release_state, wind_function
+from mpc_parafoil.world.actuator import Actuator
+from mpc_parafoil.world.sensors import SensorSuite
 
 __all__ = ["log_from_states", "simulate_log", "write_drop_logs"]
 
@@ -53,7 +55,7 @@ def log_from_states(t: Array, x: Array, commands: Array, sensors: SensorSuite | 
     name : str
         Label of the log.
     """
-    from mpc_parafoil.measurements import measurement_model
+    from mpc_parafoil.world.measurements import measurement_model
 
     n = len(t)
     y = np.full((n, len(CHANNELS)), np.nan)
@@ -142,7 +144,8 @@ def simulate_log(vehicle: Vehicle, commands: Callable[[Array], Array], duration:
 def write_drop_logs(results: Mapping[str, Any], folder: Path, seed: int) -> list[Path]:
     """Write each guided drop's flight log (``flight_log_<controller>.csv``) in the log format.
 
-    The true plant-rate states of each :class:`~mpc_parafoil.drop.DropResult` are sampled through
+    The true plant-rate states of each :class:`~mpc_parafoil.flight.drop.DropResult` are sampled
+    through
     the project's default sensors (``SensorSuite.default(seed)``) and logged with the commands
     the autopilot gave.
 

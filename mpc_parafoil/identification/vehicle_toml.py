@@ -2,7 +2,8 @@
 
 The base vehicle's own file is copied line by line; the lines of the estimated fields get the
 new value and a comment naming the logs and the standard deviation, and ``name`` and
-``description`` are replaced. The result loads with :func:`~mpc_parafoil.vehicle.load_vehicle`.
+``description`` are replaced. The result loads with
+:func:`~mpc_parafoil.model.vehicle.load_vehicle`.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 
 from mpc_parafoil.errors import IdentificationError
 from mpc_parafoil.identification.identify import IdentificationResult
-from mpc_parafoil.vehicle import vehicle_path
+from mpc_parafoil.model.vehicle import vehicle_path
 
 __all__ = ["vehicle_toml", "write_vehicle_toml"]
 

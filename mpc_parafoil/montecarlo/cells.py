@@ -12,8 +12,8 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from mpc_parafoil.drop import DropScenario
 from mpc_parafoil.errors import StudyError
+from mpc_parafoil.flight.drop import DropScenario
 from mpc_parafoil.montecarlo.study import ControllerSpec, Study, settings_field
 
 __all__ = ["build_scenario", "cell_values", "world_cell"]

@@ -6,11 +6,11 @@ the number of drops per controller and cell and a master seed. Everything is che
 file is loaded, before any drop is flown: an unknown section, key, controller, vehicle or value
 raises :class:`~mpc_parafoil.errors.StudyError` naming the file, the key and what is allowed.
 
-Two kinds of study exist: ``drops`` (guided drops of :func:`~mpc_parafoil.drop.run_drop`) and
-``simulate`` (open-loop flights of :func:`~mpc_parafoil.simulate.simulate` with scheduled
+Two kinds of study exist: ``drops`` (guided drops of :func:`~mpc_parafoil.flight.drop.run_drop`) and
+``simulate`` (open-loop flights of :func:`~mpc_parafoil.simulation.simulate.simulate` with scheduled
 inputs, one per model and case). ``docs/studies.md`` is the reference of the file format.
 
-A ``drops`` study may define labelled faults (``[[faults]]``, :mod:`mpc_parafoil.faults`) and
+A ``drops`` study may define labelled faults (``[[faults]]``, :mod:`mpc_parafoil.world.faults`) and
 fly them through the ``fault`` key (``[grid]`` or ``[scenario]``; ``"none"`` is the fault-free
 baseline). The classes it fills live in :mod:`mpc_parafoil.montecarlo.study` and are handed on
 here.
@@ -26,13 +26,13 @@ import typing
 from pathlib import Path
 from typing import Any, Literal, get_args, get_origin
 
-from mpc_parafoil import drop as drop_module
 from mpc_parafoil._checks import is_finite
-from mpc_parafoil.drop import DropScenario
 from mpc_parafoil.errors import MpcParafoilError, StudyError
-from mpc_parafoil.faults import FAULT_KINDS
+from mpc_parafoil.flight import drop as drop_module
+from mpc_parafoil.flight.drop import DropScenario
 from mpc_parafoil.guidance.planner import PlannerSettings
 from mpc_parafoil.model import FORMULATIONS
+from mpc_parafoil.model.vehicle import available_vehicles, load_vehicle
 from mpc_parafoil.montecarlo.cells import build_scenario, cell_values
 from mpc_parafoil.montecarlo.study import (
     DERIVED_KEYS,
@@ -48,7 +48,7 @@ from mpc_parafoil.montecarlo.study import (
     Study,
     settings_field,
 )
-from mpc_parafoil.vehicle import available_vehicles, load_vehicle
+from mpc_parafoil.world.faults import FAULT_KINDS
 
 __all__ = [
     "DERIVED_KEYS",

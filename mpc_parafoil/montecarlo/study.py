@@ -15,9 +15,9 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Literal, get_args
 
-from mpc_parafoil.drop import DropScenario
 from mpc_parafoil.errors import StudyError
-from mpc_parafoil.faults import Fault
+from mpc_parafoil.flight.drop import DropScenario
+from mpc_parafoil.world.faults import Fault
 
 __all__ = [
     "DERIVED_KEYS",
@@ -63,7 +63,7 @@ def settings_field(kind: str) -> tuple[str, type] | None:
     Parameters
     ----------
     kind : str
-        An entry of :data:`mpc_parafoil.drop.CONTROLLERS`.
+        An entry of :data:`mpc_parafoil.flight.drop.CONTROLLERS`.
 
     Returns
     -------
@@ -87,7 +87,7 @@ class ControllerSpec:
     label : str
         Name in tables and figures (unique in the study).
     kind : str
-        An entry of :data:`mpc_parafoil.drop.CONTROLLERS` (``lmpc``, ``pp``, ...).
+        An entry of :data:`mpc_parafoil.flight.drop.CONTROLLERS` (``lmpc``, ``pp``, ...).
     settings : tuple of (str, value) pairs
         Overrides of the kind's settings dataclass, applied to the scenario's default.
     """

@@ -29,13 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from mpc_parafoil.drop import DropResult, DropScenario, run_drop
 from mpc_parafoil.errors import GuidanceError, MpcParafoilError, StudyError
-from mpc_parafoil.faults import Fault, describe
+from mpc_parafoil.flight.drop import DropResult, DropScenario, run_drop
 from mpc_parafoil.model import STATE_NAMES
 from mpc_parafoil.montecarlo.cells import build_scenario, cell_values, world_cell
 from mpc_parafoil.montecarlo.study import NO_FAULT, PLANTS, Study, settings_field
-from mpc_parafoil.trajectory import FAILURE_STATUSES
+from mpc_parafoil.simulation.trajectory import FAILURE_STATUSES
+from mpc_parafoil.world.faults import Fault, describe
 
 __all__ = [
     "METRIC_COLUMNS",
@@ -58,7 +58,7 @@ METRIC_COLUMNS: tuple[str, ...] = (
     "fallback_count", "replan_count",
 )
 """Deterministic metrics of a drop, in ``drops.csv`` order (see
-:func:`mpc_parafoil.flight.flight_metrics`; ``ground_*`` are the touchdown's offsets from a
+:func:`mpc_parafoil.flight.loop.flight_metrics`; ``ground_*`` are the touchdown's offsets from a
 ground target, right of and beyond it along the approach, m)."""
 TIMING_COLUMNS: tuple[str, ...] = ("wall_time_s", "mean_solve_time_ms", "max_solve_time_ms",
                                    "worker")
@@ -93,7 +93,7 @@ class DropTask:
         ``drops`` studies with ``[[faults]]``: the drop's ``fault`` label (``"none"``: the
         fault-free baseline); ``None`` in a study without faults.
     faults : tuple of Fault
-        What the drop injects (:mod:`mpc_parafoil.faults`; empty for ``"none"``).
+        What the drop injects (:mod:`mpc_parafoil.world.faults`; empty for ``"none"``).
     """
 
     index: int
@@ -239,10 +239,10 @@ def task_inputs(task: DropTask, study_kinds: list[str]) -> dict[str, Any]:
 @functools.lru_cache(maxsize=8)
 def _vehicle_model(vehicle: str) -> tuple[Any, Any]:
     """The ``rigid6`` model and glide envelope of a vehicle, built once per worker process."""
+    from mpc_parafoil.analysis.polar import glide_polar, turn_performance
     from mpc_parafoil.guidance.envelope import GlideEnvelope
     from mpc_parafoil.model import build_model
-    from mpc_parafoil.polar import glide_polar, turn_performance
-    from mpc_parafoil.vehicle import load_vehicle
+    from mpc_parafoil.model.vehicle import load_vehicle
 
     model = build_model(load_vehicle(vehicle), "rigid6")
     return model, GlideEnvelope.from_polar(glide_polar(model), turn_performance(model))
@@ -253,7 +253,7 @@ def _plant_model(vehicle: str, plant: str) -> Any:
     """The model of a vehicle flown as the truth (a ``plant`` other than ``rigid6``), built
     once per worker process."""
     from mpc_parafoil.model import build_model
-    from mpc_parafoil.vehicle import load_vehicle
+    from mpc_parafoil.model.vehicle import load_vehicle
 
     return build_model(load_vehicle(vehicle), plant)
 
@@ -315,8 +315,8 @@ def fly_drop(task: DropTask) -> tuple[dict[str, Any], DropResult | None]:
 
 def _fly_simulate(task: DropTask) -> tuple[dict[str, Any], Any]:
     from mpc_parafoil.model import build_model
-    from mpc_parafoil.simulate import ControlSchedule, release_state, simulate
-    from mpc_parafoil.vehicle import load_vehicle
+    from mpc_parafoil.model.vehicle import load_vehicle
+    from mpc_parafoil.simulation.simulate import ControlSchedule, release_state, simulate
 
     t0 = time.perf_counter()
     sim = dict(task.simulate)

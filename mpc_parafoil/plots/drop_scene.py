@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from mpc_parafoil.flightlog import FlightLog
+from mpc_parafoil.flight.flightlog import FlightLog
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import GroundTarget, WindowTarget
 from mpc_parafoil.model import STATE_NAMES

@@ -1,6 +1,6 @@
 """Headless figures of closed-loop drops: one or several autopilots flown to the same target.
 
-:func:`plot_drop` overlays the :class:`~mpc_parafoil.flight.FlightLog` of each autopilot (one
+:func:`plot_drop` overlays the :class:`~mpc_parafoil.flight.loop.FlightLog` of each autopilot (one
 colour per autopilot, the same in every figure) and writes six PNG files: the drop in 3-D, the
 drop from above with the target in close-up (for a window, a front view of the facade plane
 with each crossing point against the window rectangle, above a plan view of the last 30 m),
@@ -23,7 +23,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from mpc_parafoil.flightlog import FlightLog
+from mpc_parafoil.flight.flightlog import FlightLog
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import GroundTarget, WindowTarget
 from mpc_parafoil.model import STATE_NAMES
@@ -77,7 +77,7 @@ def plot_drop(
     Parameters
     ----------
     logs : mapping of str to FlightLog
-        Flights from :func:`~mpc_parafoil.flight.fly`, overlaid; the keys are the legend labels
+        Flights from :func:`~mpc_parafoil.flight.loop.fly`, overlaid; the keys are the legend labels
         (e.g. the autopilots), each drawn in the same colour in every figure.
     out_dir : str or Path
         Folder to write into; created if missing.

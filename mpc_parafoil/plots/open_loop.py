@@ -4,7 +4,8 @@
 body velocity, Euler angles, body rates, angle of attack, airspeed against time) plus a ground
 track with the altitude profile; :func:`plot_comparison` overlays several flights on the same
 figures, e.g. ``seed6`` on the seed's vehicle next to ``rigid6`` on the corrected one.
-:func:`plot_polar` draws the tables of :mod:`mpc_parafoil.polar`: the speed polar, the glides
+:func:`plot_polar` draws the tables of :mod:`mpc_parafoil.analysis.polar`: the speed polar, the
+glides
 against symmetric brake and the steady turns against asymmetric brake. :func:`plot_plan` draws
 a planned path of :mod:`mpc_parafoil.guidance.planner` from above and as an altitude profile.
 The polar and plan figures live in :mod:`.polar` and :mod:`.plan`; this module hands their
@@ -36,7 +37,7 @@ from mpc_parafoil.plots.common import (
 )
 from mpc_parafoil.plots.plan import PLAN_FIGURE_NAMES, plot_plan
 from mpc_parafoil.plots.polar import POLAR_FIGURE_NAMES, plot_polar
-from mpc_parafoil.trajectory import Trajectory
+from mpc_parafoil.simulation.trajectory import Trajectory
 
 __all__ = [
     "FIGURE_NAMES",
@@ -239,7 +240,7 @@ def plot_trajectory(
     Parameters
     ----------
     traj : Trajectory
-        The flight, e.g. from :func:`~mpc_parafoil.simulate.simulate`.
+        The flight, e.g. from :func:`~mpc_parafoil.simulation.simulate.simulate`.
     out_dir : str or Path
         Folder to write into; created if missing.
     prefix : str

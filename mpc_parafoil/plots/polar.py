@@ -1,4 +1,5 @@
-"""Headless figures of the performance tables of :mod:`mpc_parafoil.polar`: the speed polar,
+"""Headless figures of the performance tables of :mod:`mpc_parafoil.analysis.polar`: the speed
+polar,
 the glides against symmetric brake and the steady turns against asymmetric brake.
 """
 
@@ -13,6 +14,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from mpc_parafoil.analysis.polar import GlidePolar, TurnPerformance
 from mpc_parafoil.plots.common import (
     PlotError,
     check_folder,
@@ -21,7 +23,6 @@ from mpc_parafoil.plots.common import (
     save_png,
     style,
 )
-from mpc_parafoil.polar import GlidePolar, TurnPerformance
 
 __all__ = ["POLAR_FIGURE_NAMES", "plot_polar"]
 
@@ -140,10 +141,10 @@ def plot_polar(
     Parameters
     ----------
     polar : GlidePolar
-        Straight glides over symmetric brake, from :func:`~mpc_parafoil.polar.glide_polar`.
+        Straight glides over symmetric brake, from :func:`~mpc_parafoil.analysis.polar.glide_polar`.
     turns : TurnPerformance or None
         Steady turns over asymmetric brake, from
-        :func:`~mpc_parafoil.polar.turn_performance`, of the same vehicle and formulation;
+        :func:`~mpc_parafoil.analysis.polar.turn_performance`, of the same vehicle and formulation;
         ``None`` when the formulation has none (``seed6``), which skips the turn figure.
     out_dir : str or Path
         Folder to write into; created if missing.
@@ -164,8 +165,8 @@ def plot_polar(
     Raises
     ------
     PlotError
-        If ``polar`` is not a :class:`~mpc_parafoil.polar.GlidePolar`, ``turns`` is neither
-        ``None`` nor a :class:`~mpc_parafoil.polar.TurnPerformance` of the same model,
+        If ``polar`` is not a :class:`~mpc_parafoil.analysis.polar.GlidePolar`, ``turns`` is neither
+        ``None`` nor a :class:`~mpc_parafoil.analysis.polar.TurnPerformance` of the same model,
         ``out_dir`` is an existing file or ``prefix`` contains a path separator.
     """
     if not isinstance(polar, GlidePolar):
