@@ -324,10 +324,31 @@ class NonlinearMPC(PathStep, NMPCIterations):
         step_lin = (condensed_linearization("nmpc_linearize_condensed", w, p, fv, gradv, g, cv,
                                             Hv, Jcv, A, B, self._cl, self._cu, NX, NU, N)
                     if self._condensed else lin)
-        self.compiled = False
-        self._lin_native = self._def_native = self._merit_native = self._F_native = None
         self._lin, self._defects, self._rollout, self._merit = lin, defects, rollout, merit
         self._step_lin = step_lin
+        self._compile(F, step_lin, defects, merit)
+        self._bufs = [np.zeros(int(step_lin.nnz_out(i))) for i in range(step_lin.n_out())]
+        self._gbuf = np.zeros(self._ng)
+        self._mbufs = [np.zeros(1), np.zeros(self._ng), np.zeros(self._nc)]
+        self._xbuf = np.zeros(NX)
+        # the QP's constraint matrix, values replaced in place each iteration (dual residual)
+        self._A_csc = sp.csc_matrix((np.zeros(self._A_sp.nnz()), np.array(self._A_sp.row()),
+                                     np.array(self._A_sp.colind())), shape=self._A_sp.shape)
+        self.problem = self._describe(F, lin, step_lin, defects, rollout, merit, Jcv.sparsity())
+        self._cqp: CondensedQP | None = None
+        if s.solver == "ipopt":
+            self._build_ipopt(w, p, fv, defects(w, p), cv)
+        elif self._condensed:
+            self._cqp = CondensedQP(self._P_sp, Jcv.sparsity(), self._ng, s.qp_max_iter)
+        else:
+            self._setup_osqp()
+
+    def _compile(self, F: ca.Function, step_lin: ca.Function, defects: ca.Function,
+                 merit: ca.Function) -> None:
+        """The native twins of the functions a step calls, or none (the VM; documented)."""
+        s = self.settings
+        self.compiled = False
+        self._lin_native = self._def_native = self._merit_native = self._F_native = None
         if s.compile:
             try:
                 from mpc_parafoil.jit import HOST_FLAGS, CompileError, native
@@ -347,14 +368,13 @@ class NonlinearMPC(PathStep, NMPCIterations):
             except Exception:  # CompileError, or no compiler: keep the VM (documented)
                 self._lin_native = self._def_native = self._merit_native = None
                 self._F_native = None
-        self._bufs = [np.zeros(int(step_lin.nnz_out(i))) for i in range(step_lin.n_out())]
-        self._gbuf = np.zeros(self._ng)
-        self._mbufs = [np.zeros(1), np.zeros(self._ng), np.zeros(self._nc)]
-        self._xbuf = np.zeros(NX)
-        # the QP's constraint matrix, values replaced in place each iteration (dual residual)
-        self._A_csc = sp.csc_matrix((np.zeros(self._A_sp.nnz()), np.array(self._A_sp.row()),
-                                     np.array(self._A_sp.colind())), shape=self._A_sp.shape)
-        self.problem = NMPCProblem(
+
+    def _describe(self, F: ca.Function, lin: ca.Function, step_lin: ca.Function,
+                  defects: ca.Function, rollout: ca.Function, merit: ca.Function,
+                  c_sparsity: ca.Sparsity) -> NMPCProblem:
+        """The public problem description the generated C and the twins read."""
+        s, N = self.settings, self.settings.horizon
+        return NMPCProblem(
             nx=NX, nu=NU, horizon=N, dt=s.dt, state_names=self.model.state_names,
             state_indices=tuple(range(NX)), input_names=self.model.input_names,
             weights={k: getattr(s, k) for k in (
@@ -365,15 +385,8 @@ class NonlinearMPC(PathStep, NMPCIterations):
             functions={"interval": F, "linearize": lin, "step_linearize": step_lin,
                        "defects": defects, "rollout": rollout, "merit": merit},
             hessian_sparsity=self._P_sp, jacobian_sparsity=self._A_sp,
-            constraint_sparsity=Jcv.sparsity(), c_lower=self._cl, c_upper=self._cu,
+            constraint_sparsity=c_sparsity, c_lower=self._cl, c_upper=self._cu,
             condensed=self._condensed)
-        self._cqp: CondensedQP | None = None
-        if s.solver == "ipopt":
-            self._build_ipopt(w, p, fv, defects(w, p), cv)
-        elif self._condensed:
-            self._cqp = CondensedQP(self._P_sp, Jcv.sparsity(), self._ng, s.qp_max_iter)
-        else:
-            self._setup_osqp()
 
     def _setup_osqp(self) -> None:
         s = self.settings

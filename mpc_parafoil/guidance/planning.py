@@ -221,6 +221,40 @@ def straight_in(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
     return None
 
 
+def _checked(release_position: npt.ArrayLike, release_heading: float, target: Target,
+             envelope: GlideEnvelope, wind: npt.ArrayLike, settings: PlannerSettings | None,
+             time: float, budget: TurnBudget | None
+             ) -> tuple[PlannerSettings, TurnBudget, Array, Array]:
+    """:func:`plan`'s arguments checked: settings, budget, release point, horizontal wind."""
+    s = PlannerSettings() if settings is None else settings
+    if not isinstance(s, PlannerSettings):
+        raise GuidanceError(f"settings: expected PlannerSettings, got {type(s).__name__}")
+    if not isinstance(target, GroundTarget | WindowTarget):
+        raise GuidanceError(f"target: expected a GroundTarget or WindowTarget, "
+                            f"got {type(target).__name__}")
+    if not isinstance(envelope, GlideEnvelope):
+        raise GuidanceError(f"envelope: expected a GlideEnvelope, got {type(envelope).__name__}")
+    b = TurnBudget.from_envelope(envelope) if budget is None else budget
+    if not isinstance(b, TurnBudget):
+        raise GuidanceError(f"budget: expected a TurnBudget, got {type(b).__name__}")
+    p0, w = _vec3("release_position", release_position), _vec3("wind", wind)
+    w = np.array([w[0], w[1], 0.0])
+    if not (is_finite(release_heading) and is_finite(time)):
+        raise GuidanceError(f"release_heading, time: expected finite numbers in rad and s, "
+                            f"got {release_heading!r}, {time!r}")
+    w_h, v_max = math.hypot(w[0], w[1]), float(envelope.horizontal_speed.max())
+    if w_h >= v_max:
+        raise GuidanceError(
+            f"wind: expected a horizontal wind below the fastest horizontal airspeed "
+            f"{v_max:.2f} m/s, got {w_h:.2f} m/s (the vehicle cannot make headway into it)")
+    if isinstance(target, WindowTarget) and float(target.outside_distance(p0)[0]) <= 0.0:
+        raise GuidanceError(
+            f"release_position: expected it outside the facade (on the side of the normal "
+            f"{target.normal_deg:g} deg), got {-float(target.outside_distance(p0)[0]):.1f} m "
+            f"inside")
+    return s, b, p0, w
+
+
 def plan(release_position: npt.ArrayLike, release_heading: float, target: Target,
          envelope: GlideEnvelope, wind: npt.ArrayLike = (0.0, 0.0, 0.0),
          settings: PlannerSettings | None = None, *, time: float = 0.0,
@@ -264,32 +298,8 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
         a pattern gap: too high for the shortest paths and their S-turns, too low for one more
         orbit (with the height that allows the orbit).
     """
-    s = PlannerSettings() if settings is None else settings
-    if not isinstance(s, PlannerSettings):
-        raise GuidanceError(f"settings: expected PlannerSettings, got {type(s).__name__}")
-    if not isinstance(target, GroundTarget | WindowTarget):
-        raise GuidanceError(f"target: expected a GroundTarget or WindowTarget, "
-                            f"got {type(target).__name__}")
-    if not isinstance(envelope, GlideEnvelope):
-        raise GuidanceError(f"envelope: expected a GlideEnvelope, got {type(envelope).__name__}")
-    b = TurnBudget.from_envelope(envelope) if budget is None else budget
-    if not isinstance(b, TurnBudget):
-        raise GuidanceError(f"budget: expected a TurnBudget, got {type(b).__name__}")
-    p0, w = _vec3("release_position", release_position), _vec3("wind", wind)
-    w = np.array([w[0], w[1], 0.0])
-    if not (is_finite(release_heading) and is_finite(time)):
-        raise GuidanceError(f"release_heading, time: expected finite numbers in rad and s, "
-                            f"got {release_heading!r}, {time!r}")
-    w_h, v_max = math.hypot(w[0], w[1]), float(envelope.horizontal_speed.max())
-    if w_h >= v_max:
-        raise GuidanceError(
-            f"wind: expected a horizontal wind below the fastest horizontal airspeed "
-            f"{v_max:.2f} m/s, got {w_h:.2f} m/s (the vehicle cannot make headway into it)")
-    if isinstance(target, WindowTarget) and float(target.outside_distance(p0)[0]) <= 0.0:
-        raise GuidanceError(
-            f"release_position: expected it outside the facade (on the side of the normal "
-            f"{target.normal_deg:g} deg), got {-float(target.outside_distance(p0)[0]):.1f} m "
-            f"inside")
+    s, b, p0, w = _checked(release_position, release_heading, target, envelope, wind,
+                           settings, time, budget)
     finals = _final_lengths(final_lengths)
     found, reached = search(p0, float(release_heading), target, envelope, w, s, b, float(time),
                             finals)
