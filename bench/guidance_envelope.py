@@ -12,9 +12,8 @@ The grid is the issue's: release heights 60/100/150 m above the target x distanc
 along the facade normal of the default drop (window centre ``[0, 0, 10]``, normal 180 deg, final
 flown north), calm air and winds of 2, 3.66 and 5 m/s from 12 directions (222 releases per
 target), released on the approach track's wind-triangle heading at the design brake, as
-``mpc_parafoil.flight.drop`` does. Targets: the window, and a ground point at its foot (heights
-then above
-the ground).
+``mpc_parafoil.flight.drop`` does. Targets: the window, and a ground point at its foot (heights then
+above the ground).
 
 Each release is planned (``plan`` with the budget of ``TurnBudget.from_model``) and, when the
 planner refuses (or with ``--check-all`` always), checked by

@@ -13,9 +13,8 @@ sensitivities of its RK4 shooting intervals. This benchmark measures the parts o
 
 1. **Stiffness.** The fastest mode of the model over the trims the controller examines
    (:func:`mpc_parafoil.analysis.stiffness.rk4_step_limit`: straight glides and the tightest turns
-   in
-   the brake box; the yaw damping) bounds the classical RK4 step (``2.785 / |lambda|`` for a
-   real mode), hence a minimum number of sub-steps per interval.
+   in the brake box; the yaw damping) bounds the classical RK4 step (``2.785 / |lambda|`` for a real
+   mode), hence a minimum number of sub-steps per interval.
 2. **Arithmetic.** CasADi instructions of one sub-step with its exact ``12 x 14`` sensitivity,
    built as the controller builds it (``NonlinearMPC._interval``).
 3. **Time.** The interval Jacobians of the whole horizon (``FJ.map(N)``) and the condensed

@@ -2,9 +2,9 @@
 
 Each input is written to a ``.toml`` file and handed to both loaders,
 :func:`mpc_parafoil.model.vehicle.load_vehicle` and
-:func:`mpc_parafoil.montecarlo.schema.load_study`.
-Either may accept it or refuse it with the package's own exception
-(:class:`~mpc_parafoil.errors.MpcParafoilError`); any other exception escapes and is a finding.
+:func:`mpc_parafoil.montecarlo.schema.load_study`. Either may accept it or refuse it with the
+package's own exception (:class:`~mpc_parafoil.errors.MpcParafoilError`); any other exception
+escapes and is a finding.
 
 Run it (see ``fuzz/README.md``)::
 

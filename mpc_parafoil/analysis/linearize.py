@@ -484,8 +484,7 @@ def linearize_ninedof(model: ParafoilModel, trim: TrimPoint) -> LinearModel:
     """Exact linear model of ``ninedof`` about a trim point (position dropped, 15 states).
 
     The body-axes :func:`~mpc_parafoil.analysis.linearize.linearize` of the model, which also keeps
-    the
-    navigation states or turns the heading on request.
+    the navigation states or turns the heading on request.
 
     Parameters
     ----------

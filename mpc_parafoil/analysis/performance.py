@@ -6,9 +6,9 @@ simulator of one model share one set of trims instead of each re-deriving its ow
 is computed on first use, by the same functions with the same arguments as before
 (:func:`~mpc_parafoil.analysis.trim.trim`, :func:`~mpc_parafoil.analysis.polar.glide_polar`,
 :func:`~mpc_parafoil.analysis.polar.turn_performance`,
-:func:`~mpc_parafoil.analysis.stiffness.rk4_step_limit`),
-so the numbers are theirs. The glide envelope of the planner is built from :attr:`polar` and
-:attr:`turns` one layer up (:class:`~mpc_parafoil.guidance.envelope.GlideEnvelope`).
+:func:`~mpc_parafoil.analysis.stiffness.rk4_step_limit`), so the numbers are theirs. The glide
+envelope of the planner is built from :attr:`polar` and :attr:`turns` one layer up
+(:class:`~mpc_parafoil.guidance.envelope.GlideEnvelope`).
 
 The cached results are shared: treat their arrays as read-only.
 """

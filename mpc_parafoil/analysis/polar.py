@@ -6,8 +6,7 @@
 guess=previous)``), turns sweeping outward from the straight glide ``delta_a = 0``, and a gap
 wider than :data:`MAX_STEP` between requested values is bridged by unrecorded intermediate trims.
 Every row is a :class:`~mpc_parafoil.analysis.trim.TrimPoint` of the same model, so the tables
-inherit
-its residual (max-abs of the trimmed derivatives, ~1e-12).
+inherit its residual (max-abs of the trimmed derivatives, ~1e-12).
 
 The guidance layer reads its feasibility limits from these objects: the reachable glide ratio
 and sink rate (:meth:`GlidePolar.glide_ratio_range`, :meth:`GlidePolar.sink_rate_range`), the

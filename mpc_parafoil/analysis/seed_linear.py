@@ -13,9 +13,8 @@ our ``delta_s``), about a straight glide. This module gives three things:
   errors, approximations, differences in the model) that leads from the seed's formula to the
   exact wind-axes Jacobian of ``seed6``, in closed form. :func:`seed6_closed_form` collects the
   last link of every chain into a :class:`~mpc_parafoil.analysis.linearize.LinearModel`; the tests
-  check
-  it against CasADi's Jacobian, which is what makes the explanations trustworthy (they live
-  in :mod:`mpc_parafoil.analysis.seed_trace`, the seed's numbers at a point in
+  check it against CasADi's Jacobian, which is what makes the explanations trustworthy (they live in
+  :mod:`mpc_parafoil.analysis.seed_trace`, the seed's numbers at a point in
   :mod:`mpc_parafoil.analysis.seed_elements`; this module hands their names on).
 
 Readings of the mangled text (``docs/linearization.md`` has the full list):

@@ -5,8 +5,7 @@ named corrections.
 chain of :data:`CORRECTIONS` (derivation errors, approximations, differences of the model);
 :func:`seed6_closed_form` collects the last link of every chain into a
 :class:`~mpc_parafoil.analysis.linearize.LinearModel`, which the tests hold against CasADi's
-Jacobian.
-:mod:`mpc_parafoil.analysis.seed_linear` hands these names on.
+Jacobian. :mod:`mpc_parafoil.analysis.seed_linear` hands these names on.
 """
 
 from __future__ import annotations

@@ -5,11 +5,9 @@ stability region; for classical RK4 that is ``|R(h lambda)| <= 1`` with
 ``R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24``, which meets the negative real axis at
 ``z = -2.785``. :func:`rk4_step_limit` linearizes the model at the steady glides and turns of a
 set of brake settings (:func:`~mpc_parafoil.analysis.linearize.linearize`, the exact CasADi
-Jacobian),
-and returns the smallest such step over their decaying modes, with the mode and trim that set
-it. Growing or neutral modes (the
-positions, the heading, a spiral divergence) do not limit the step: RK4 follows them at any
-step with its usual accuracy.
+Jacobian), and returns the smallest such step over their decaying modes, with the mode and trim that
+set it. Growing or neutral modes (the positions, the heading, a spiral divergence) do not limit the
+step: RK4 follows them at any step with its usual accuracy.
 
 For warg-2006 in ``rigid6`` the limit is set by the roll-yaw oscillation at the highest airspeed
 (no symmetric brake, full asymmetric brake: 16.7 1/s, a step of 0.168 s); with the seed's own

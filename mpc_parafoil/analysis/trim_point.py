@@ -1,6 +1,6 @@
 """A steady flight condition of a model: :class:`TrimPoint`, what
-:func:`~mpc_parafoil.analysis.trim.trim`
-finds and the linearization, the polars and the performance of a model start from.
+:func:`~mpc_parafoil.analysis.trim.trim` finds and the linearization, the polars and the performance
+of a model start from.
 """
 
 from __future__ import annotations

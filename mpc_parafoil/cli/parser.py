@@ -29,10 +29,9 @@ Subcommands
 This module only parses arguments and prints; the work is done by
 :func:`~mpc_parafoil.simulation.simulate.simulate`, :func:`~mpc_parafoil.analysis.trim.trim`,
 :mod:`mpc_parafoil.analysis.polar`, :mod:`mpc_parafoil.analysis.linearize`,
-:mod:`mpc_parafoil.analysis.modes`,
-:mod:`mpc_parafoil.guidance.planner` and :mod:`mpc_parafoil.plots`. Every error the package
-raises on purpose, and every bad argument, ends in one line ``mpc-parafoil: error: <message>``
-on standard error and exit code 2.
+:mod:`mpc_parafoil.analysis.modes`, :mod:`mpc_parafoil.guidance.planner` and
+:mod:`mpc_parafoil.plots`. Every error the package raises on purpose, and every bad argument, ends
+in one line ``mpc-parafoil: error: <message>`` on standard error and exit code 2.
 """
 
 from __future__ import annotations

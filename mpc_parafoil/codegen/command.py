@@ -10,12 +10,10 @@ written to ``check.json`` in the output folder).
 Without ``--settings`` the library is the controller ``mpc-parafoil drop`` flies
 (:class:`~mpc_parafoil.flight.drop.DropScenario`'s ``lmpc`` / ``nmpc``: 0.25 s steps over 20). A
 ``--settings`` TOML file (:mod:`mpc_parafoil.flight.settings_file`, the format of ``drop
---settings``;
-``solvers/examples/lmpc.toml`` and ``nmpc.toml`` spell the defaults out) changes fields of it:
-those of :class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
-:class:`~mpc_parafoil.control.nmpc.NMPCSettings`, in an ``[lmpc]`` / ``[nmpc]`` table or at the
-top level. ``--verbose`` prints the compiler's warnings (the JSON always lists them under
-``warnings``).
+--settings``; ``solvers/examples/lmpc.toml`` and ``nmpc.toml`` spell the defaults out) changes
+fields of it: those of :class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
+:class:`~mpc_parafoil.control.nmpc.NMPCSettings`, in an ``[lmpc]`` / ``[nmpc]`` table or at the top
+level. ``--verbose`` prints the compiler's warnings (the JSON always lists them under ``warnings``).
 """
 
 from __future__ import annotations
@@ -86,8 +84,7 @@ def load_settings(controller: str, path: Path | None) -> Any:
         Which settings class.
     path : Path, optional
         TOML file (:mod:`mpc_parafoil.flight.settings_file`): the fields in a ``[lmpc]`` /
-        ``[nmpc]``
-        table or at the top level; its other blocks are checked, not used.
+        ``[nmpc]`` table or at the top level; its other blocks are checked, not used.
 
     Raises
     ------

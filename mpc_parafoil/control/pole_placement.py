@@ -6,9 +6,9 @@ Plant: the exact wind-axes linearization (:func:`~mpc_parafoil.analysis.lineariz
 seed's ``[delta_f, delta_a]``). Outputs (seed eq. 6.53) ``y = C z = [alpha, psi]``: ``alpha`` is
 the wind-axes angle of attack ``atan2(w, u)`` of the mass-centre air velocity (the body angle,
 about 10 deg above the canopy angle from the chord that
-:class:`~mpc_parafoil.analysis.trim.TrimPoint`
-reports), ``psi`` the heading. The seed calls the second output the track; its ``C`` picks the
-heading, which differs from the track by the crab angle in wind.
+:class:`~mpc_parafoil.analysis.trim.TrimPoint` reports), ``psi`` the heading. The seed calls the
+second output the track; its ``C`` picks the heading, which differs from the track by the crab angle
+in wind.
 
 Davison's servo adds ``xi`` with ``d xi/dt = y - r`` (seed eqs. 6.54-6.59):
 

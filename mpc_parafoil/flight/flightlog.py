@@ -62,8 +62,7 @@ class FlightLog:
     end : FlightEnd
         Why the flight ended: ``ground``, ``facade``, ``time``, or a failure of
         :data:`~mpc_parafoil.simulation.trajectory.FAILURE_STATUSES` (``diverged``,
-        ``pitch_singularity``,
-        ``stall``), after which the log stops at the last good sample.
+        ``pitch_singularity``, ``stall``), after which the log stops at the last good sample.
     meta : dict
         Autopilot, vehicle, seeds and settings, for the record.
     plant_x : array or None
@@ -224,9 +223,8 @@ def flight_metrics(log: FlightLog, target: Any = None) -> dict[str, Any]:
         autopilot logged ``cross_track``), ``effort_da`` (mean ``|delta_a|``), ``effort_rate``
         (RMS brake rate, 1/s), ``saturation_fraction``, ``mean_solve_time_ms``,
         ``max_solve_time_ms``, ``fallback_count``, ``flight_time_s``, ``end``. A flight that
-        ended in a failure (``end`` in
-        :data:`~mpc_parafoil.simulation.trajectory.FAILURE_STATUSES`) is
-        not scored against the target: its miss distance and window errors are NaN and
+        ended in a failure (``end`` in :data:`~mpc_parafoil.simulation.trajectory.FAILURE_STATUSES`)
+        is not scored against the target: its miss distance and window errors are NaN and
         ``through_window`` (and ``crossed_facade``) false.
     """
     out: dict[str, Any] = {"end": log.end, "flight_time_s": float(log.t[-1] - log.t[0])}

@@ -6,19 +6,17 @@ autopilot at theirs, each sampled and held (zero-order hold) in between:
 * every plant step: sensors sample the true state, the actuator moves towards the held command,
   the plant advances one RK4 step in the wind;
 * every navigation step: the estimator (or
-:class:`~mpc_parafoil.world.navigation.PerfectNavigation`)
-  fuses what the sensors delivered, with the mean deflection applied since its last step;
+  :class:`~mpc_parafoil.world.navigation.PerfectNavigation`) fuses what the sensors delivered,
+  with the mean deflection applied since its last step;
 * every autopilot step: the autopilot turns the estimate into a new command.
 
 The run ends at the ground, after crossing a window's facade plane, at ``t_max``, or when the
 plant fails a health check of :meth:`~mpc_parafoil.simulation.simulate.Simulator.health`
-(``diverged``,
-``pitch_singularity``, ``stall``) or the autopilot gives a non-finite command (``diverged``);
-the :class:`~mpc_parafoil.flight.flightlog.FlightLog` then ends at the last good sample. It holds
-everything and :func:`~mpc_parafoil.flight.flightlog.flight_metrics` scores it (a failed flight has
-no
-miss distance); both live in :mod:`mpc_parafoil.flight.flightlog`, with the recorder that builds the
-log, and are handed on here.
+(``diverged``, ``pitch_singularity``, ``stall``) or the autopilot gives a non-finite command
+(``diverged``); the :class:`~mpc_parafoil.flight.flightlog.FlightLog` then ends at the last good
+sample. It holds everything and :func:`~mpc_parafoil.flight.flightlog.flight_metrics` scores it (a
+failed flight has no miss distance); both live in :mod:`mpc_parafoil.flight.flightlog`, with the
+recorder that builds the log, and are handed on here.
 
 The plant may be another model than the one the autopilot and the estimator were designed on
 (``plant=``), e.g. the two-body ``ninedof`` flown by a ``rigid6`` design. The loop then sees the
@@ -172,8 +170,8 @@ def fly(
         view when ``model`` has 12 states.
     faults : sequence of Fault, optional
         Faults injected into the plant, actuator, sensors and wind
-        (:mod:`mpc_parafoil.world.faults`);
-        ``meta["faults"]`` describes them. ``None`` or empty: the fault-free loop.
+        (:mod:`mpc_parafoil.world.faults`); ``meta["faults"]`` describes them. ``None`` or empty:
+        the fault-free loop.
 
     Raises
     ------

@@ -23,8 +23,7 @@ moved vehicle and refuses (``ModelError``) when they do not hold to 1e-9. The br
 CasADi step so that ``actuator.time_constant`` can be estimated; the plant sees the deflection
 after the actuator step, as in :func:`~mpc_parafoil.flight.loop.fly`. The RK4 step is
 :func:`~mpc_parafoil.model.integrators.rk4_step` of the model with the parameters appended to the
-state
-(with zero derivative).
+state (with zero derivative).
 """
 
 from __future__ import annotations

@@ -2,12 +2,11 @@
 
 :func:`simulate_log` flies commands open loop through the vehicle's actuator
 (:class:`~mpc_parafoil.world.actuator.Actuator`), the plant
-(:class:`~mpc_parafoil.simulation.simulate.Simulator`)
-and a wind field, samples :class:`~mpc_parafoil.world.sensors.SensorSuite` at every step and writes
-each
-reading into the row of the time it is valid for (as a logger stamps GPS fixes with their own
-time). :func:`log_from_states` does the sampling for any recorded state history, e.g. the true
-states of a guided drop (:class:`~mpc_parafoil.flight.loop.FlightLog` ``t``, ``x``, ``u_cmd``).
+(:class:`~mpc_parafoil.simulation.simulate.Simulator`) and a wind field, samples
+:class:`~mpc_parafoil.world.sensors.SensorSuite` at every step and writes each reading into the row
+of the time it is valid for (as a logger stamps GPS fixes with their own time).
+:func:`log_from_states` does the sampling for any recorded state history, e.g. the true states of a
+guided drop (:class:`~mpc_parafoil.flight.loop.FlightLog` ``t``, ``x``, ``u_cmd``).
 """
 
 from __future__ import annotations
@@ -145,9 +144,8 @@ def write_drop_logs(results: Mapping[str, Any], folder: Path, seed: int) -> list
     """Write each guided drop's flight log (``flight_log_<controller>.csv``) in the log format.
 
     The true plant-rate states of each :class:`~mpc_parafoil.flight.drop.DropResult` are sampled
-    through
-    the project's default sensors (``SensorSuite.default(seed)``) and logged with the commands
-    the autopilot gave.
+    through the project's default sensors (``SensorSuite.default(seed)``) and logged with the
+    commands the autopilot gave.
 
     Parameters
     ----------

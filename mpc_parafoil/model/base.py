@@ -198,8 +198,7 @@ class ParafoilModel:
 
         A 12-state formulation returns a validated copy of ``x``; ``ninedof`` maps it by
         :func:`~mpc_parafoil.model.dynamics.ninedof.to_rigid6` (system mass centre, attitude and
-        rates
-        of ``body``: ``"payload"``, where the navigation sensors sit, or ``"canopy"``).
+        rates of ``body``: ``"payload"``, where the navigation sensors sit, or ``"canopy"``).
 
         Parameters
         ----------

@@ -5,11 +5,9 @@ body velocity, Euler angles, body rates, angle of attack, airspeed against time)
 track with the altitude profile; :func:`plot_comparison` overlays several flights on the same
 figures, e.g. ``seed6`` on the seed's vehicle next to ``rigid6`` on the corrected one.
 :func:`plot_polar` draws the tables of :mod:`mpc_parafoil.analysis.polar`: the speed polar, the
-glides
-against symmetric brake and the steady turns against asymmetric brake. :func:`plot_plan` draws
-a planned path of :mod:`mpc_parafoil.guidance.planner` from above and as an altitude profile.
-The polar and plan figures live in :mod:`.polar` and :mod:`.plan`; this module hands their
-names on.
+glides against symmetric brake and the steady turns against asymmetric brake. :func:`plot_plan`
+draws a planned path of :mod:`mpc_parafoil.guidance.planner` from above and as an altitude profile.
+The polar and plan figures live in :mod:`.polar` and :mod:`.plan`; this module hands their names on.
 
 Everything is drawn on :class:`matplotlib.figure.Figure` objects with the Agg canvas: no pyplot,
 no global state, no display needed. Figures are written as PNG files to an explicit folder; each

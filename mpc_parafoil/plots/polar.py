@@ -1,6 +1,5 @@
 """Headless figures of the performance tables of :mod:`mpc_parafoil.analysis.polar`: the speed
-polar,
-the glides against symmetric brake and the steady turns against asymmetric brake.
+polar, the glides against symmetric brake and the steady turns against asymmetric brake.
 """
 
 from __future__ import annotations

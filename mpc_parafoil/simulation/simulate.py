@@ -21,17 +21,16 @@ With ``compile=True`` the compiled step, chunk and air-data functions are called
 to ``casadi.DM``); the numbers are those of the same compiled library called through CasADi.
 
 Health checks (:meth:`Simulator.health`, :mod:`mpc_parafoil.simulation.health`,
-``docs/robustness.md``):
-every new sample is checked for divergence, the pitch singularity and the stall (by default
-below :data:`STALL_FRACTION` times the airspeed of the trimmed straight glide at full symmetric
-brake, :func:`default_stall_airspeed`), and the first one that fails ends the run with its
-status, the trajectory stopping at the sample before it (the last good state). The initial state
-must pass them (else :class:`~mpc_parafoil.errors.SimulationError`).
+``docs/robustness.md``): every new sample is checked for divergence, the pitch singularity and the
+stall (by default below :data:`STALL_FRACTION` times the airspeed of the trimmed straight glide at
+full symmetric brake, :func:`default_stall_airspeed`), and the first one that fails ends the run
+with its status, the trajectory stopping at the sample before it (the last good state). The initial
+state must pass them (else :class:`~mpc_parafoil.errors.SimulationError`).
 
 The module hands on the names of its parts: :class:`ControlSchedule`
 (:mod:`mpc_parafoil.simulation.schedule`), :class:`Health` and the limits
-(:mod:`mpc_parafoil.simulation.health`),
-:func:`release_state` (:mod:`mpc_parafoil.simulation.release`), :func:`simulate_batch`
+(:mod:`mpc_parafoil.simulation.health`), :func:`release_state`
+(:mod:`mpc_parafoil.simulation.release`), :func:`simulate_batch`
 (:mod:`mpc_parafoil.simulation.batch`, raw rectangular histories that check nothing) and
 :func:`wind_function` (:mod:`mpc_parafoil.world.wind`).
 """

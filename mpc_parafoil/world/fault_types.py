@@ -3,8 +3,7 @@ construction.
 
 The table of what each fault does, and the sign and side conventions, are in
 :mod:`mpc_parafoil.world.faults`, which hands these names on;
-:mod:`mpc_parafoil.world.fault_injector`
-applies them in the loop.
+:mod:`mpc_parafoil.world.fault_injector` applies them in the loop.
 """
 
 from __future__ import annotations
@@ -223,8 +222,7 @@ class GPSSpikes(_Fault):
     seed : int or None
         Seed of the spike generator (>= 0). ``None``: derived from the drop's seed when flown by
         :func:`~mpc_parafoil.flight.drop.run_drop` (:func:`with_seed`);
-        :func:`~mpc_parafoil.flight.loop.fly`
-        needs one.
+        :func:`~mpc_parafoil.flight.loop.fly` needs one.
     t_start, t_end : float
         Window of the spikes, s (``t_end`` may be ``inf``).
     duration : float

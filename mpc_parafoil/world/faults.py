@@ -23,8 +23,7 @@ WrongMass          the plant's mass and inertia multiplied by ``factor``
 =================  =========================================================================
 
 With :class:`~mpc_parafoil.world.navigation.PerfectNavigation` (no sensor model) the sensor faults
-act
-on the estimate instead, as a navigation that trusted the faulty sensor would report it:
+act on the estimate instead, as a navigation that trusted the faulty sensor would report it:
 
 * GPS dropout: the horizontal position is extrapolated from the last estimate before ``t0`` at
   that estimate's north-east ground velocity, and the wind is held at its value then; altitude

@@ -5,8 +5,7 @@ A :class:`Measurement` is one delivered reading (kind, validity and delivery tim
 :data:`MEASUREMENT_KINDS`, numeric or symbolic (CasADi), shared by the simulated sensors of
 :mod:`mpc_parafoil.world.sensors` (which add noise, bias and latency to it) and the estimators of
 :mod:`mpc_parafoil.world.navigation` (which linearize it); :func:`wrap_angle` wraps headings and
-heading
-innovations to ``[-pi, pi)``. :mod:`mpc_parafoil.world.sensors` re-exports these names. See
+heading innovations to ``[-pi, pi)``. :mod:`mpc_parafoil.world.sensors` re-exports these names. See
 ``docs/navigation.md``.
 """
 

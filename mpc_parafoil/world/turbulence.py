@@ -6,8 +6,7 @@ actual altitude, on the simulator's time grid; :func:`dryden_parameters` gives t
 scale lengths. The filters are discretized exactly (first order in closed form, second order by
 Van Loan), so each sample keeps the stationary variance at any step. The field composes with the
 other fields of :mod:`mpc_parafoil.world.wind` by ``+``, which also re-exports the public names
-here.
-See ``docs/wind.md``.
+here. See ``docs/wind.md``.
 """
 
 from __future__ import annotations

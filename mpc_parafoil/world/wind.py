@@ -4,8 +4,7 @@ Every field is a frozen dataclass, validated on construction, with one method
 ``at(t, position) -> (3,)``: the velocity of the air (m/s) in inertial north-east-**up**
 components at time ``t`` (s) and position ``(pN, pE, pU)`` (m, ``pU`` the altitude above the
 ground). That is the interface :func:`~mpc_parafoil.simulation.simulate.simulate` accepts. Fields
-compose
-with ``+`` into a :class:`CompositeWind`, the sum of its parts::
+compose with ``+`` into a :class:`CompositeWind`, the sum of its parts::
 
     wind = LogShear(4.0, 270.0) + DrydenTurbulence(level="light", seed=1, dt=0.01,
                                                    airspeed=9.0, duration=60.0,
@@ -17,8 +16,7 @@ from north, so ``from_deg = 270`` (a westerly) moves the air towards +east.
 The Dryden turbulence (:class:`~mpc_parafoil.world.turbulence.DrydenTurbulence`,
 :func:`~mpc_parafoil.world.turbulence.dryden_parameters`, ``LEVELS``) lives in
 :mod:`mpc_parafoil.world.turbulence`, which builds on the base here; this module re-exports those
-names
-(imported on first use, so either module can be imported first) and :func:`wind_from_spec`
+names (imported on first use, so either module can be imported first) and :func:`wind_from_spec`
 combines both. See ``docs/wind.md``.
 """
 

@@ -3,8 +3,7 @@ unit constants ``FT`` and ``KNOT``.
 
 Below both :mod:`mpc_parafoil.world.wind` (the deterministic fields) and
 :mod:`mpc_parafoil.world.turbulence` (Dryden), which subclass it; :mod:`mpc_parafoil.world.wind`
-hands
-these names on.
+hands these names on.
 """
 
 from __future__ import annotations
