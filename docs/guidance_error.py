@@ -16,6 +16,7 @@ facade plane and what explains the vertical one:
   reason they failed).
 
     python docs/guidance_error.py [N] [--turbulence light] [--controller lmpc] [--no-replan]
+        [--planner FIELD=VALUE ...] [--seeds S ...]
 
 prints one JSON object (rows and the summary: the correlation of the vertical error with the
 final's gust, the share of drops that entered the final beyond the band, the medians).
@@ -35,13 +36,15 @@ from mpc_parafoil.analysis.performance import performance
 from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.guidance.energy import energy_state
 from mpc_parafoil.guidance.envelope import GlideEnvelope
+from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.model import build_model
 from mpc_parafoil.model.vehicle import load_vehicle
 
 
-def _row(seed: int, turbulence: str, controller: str, model, envelope, replan: bool) -> dict:
-    r = run_drop(DropScenario(seed=seed, turbulence=turbulence, replan=replan), controller,
-                 model=model, envelope=envelope)
+def _row(seed: int, turbulence: str, controller: str, model, envelope, replan: bool,
+         planner: PlannerSettings) -> dict:
+    r = run_drop(DropScenario(seed=seed, turbulence=turbulence, replan=replan, planner=planner),
+                 controller, model=model, envelope=envelope)
     log, plan = r.log, r.plan
     # the plan flown last: the final entry of the release plan is where the final starts unless
     # a re-plan moved it; the final's start is taken as the moment the vehicle passes the
@@ -81,20 +84,27 @@ def main(argv: list[str]) -> None:
     ap.add_argument("--turbulence", default="light")
     ap.add_argument("--controller", default="lmpc")
     ap.add_argument("--no-replan", action="store_true", help="fly the release plan only")
+    ap.add_argument("--planner", nargs="*", default=[], metavar="FIELD=VALUE",
+                    help="PlannerSettings fields of the plans and re-plans, e.g. wind_change=2")
+    ap.add_argument("--seeds", type=int, nargs="*", help="seeds to fly (default 0 .. n-1)")
     a = ap.parse_args(argv)
     model = build_model(load_vehicle("warg-2006"), "rigid6")
     perf = performance(model)
     envelope = GlideEnvelope.from_polar(perf.polar(), perf.turns)
-    rows = [_row(k, a.turbulence, a.controller, model, envelope, not a.no_replan)
-            for k in range(a.n)]
+    fields = {k: float(v) for k, v in (item.split("=", 1) for item in a.planner)}
+    planner = PlannerSettings(**{k: int(v) if k in ("polygon_sides", "max_loops") else v
+                                 for k, v in fields.items()})
+    seeds = a.seeds if a.seeds else range(a.n)
+    rows = [_row(k, a.turbulence, a.controller, model, envelope, not a.no_replan, planner)
+            for k in seeds]
     v = np.array([r["vertical_m"] for r in rows], dtype=float)
     g = np.array([r["gust_final_m"] for r in rows])
     ex = np.array([r["excess_at_final_m"] for r in rows])
     f = np.array([r["authority_at_final"] for r in rows])
     ok = np.isfinite(v)
     summary = {
-        "n": a.n, "turbulence": a.turbulence, "controller": a.controller,
-        "replan": not a.no_replan,
+        "n": len(rows), "turbulence": a.turbulence, "controller": a.controller,
+        "replan": not a.no_replan, "planner": fields,
         "median_abs_vertical_m": float(np.median(np.abs(v[ok]))),
         "median_abs_lateral_m": float(np.nanmedian(np.abs([r["lateral_m"] for r in rows]))),
         "corr_vertical_gust_final": float(np.corrcoef(v[ok], g[ok])[0, 1]),

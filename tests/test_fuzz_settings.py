@@ -257,6 +257,8 @@ PLANNER = Spec(PlannerSettings, GuidanceError, {
     "authority_tolerance": num(_floats(1e-3, 1.0),
                                st.one_of(_below(0.0, inclusive=True), _above(1.0))),
     "replan_final_length": pos(), "wind_time_constant": pos(),
+    "target_authority": num(_floats(1e-3, 0.999),
+                            st.one_of(_below(0.0, inclusive=True), _above(1.0, inclusive=True))),
 })
 
 DROP = Spec(DropScenario, GuidanceError, {

@@ -70,6 +70,9 @@ def test_energy_errors(vehicle: dict[str, Any]) -> None:
         energy_state(_straight(10.0, 0.0, 4.0), math.nan, 10.0, env, CROSS)
     with pytest.raises(GuidanceError, match="authority_tolerance: expected in"):
         PlannerSettings(authority_tolerance=0.0)
+    for bad in (0.0, 1.0, math.nan):
+        with pytest.raises(GuidanceError, match=r"target_authority: expected in \(0, 1\)"):
+            PlannerSettings(target_authority=bad)
 
 
 # ---------------------------------------------------------------------------- re-planning
@@ -180,3 +183,17 @@ def test_autopilots_cap_their_references_at_the_plans_budget(
             default_plan.budget.controller_rate, rel=1e-12)
         with pytest.raises(GuidanceError, match="budget: expected a TurnBudget"):
             cls(model, default_plan.path, budget=1.0)  # type: ignore[arg-type]
+
+
+
+def test_target_authority_moves_the_plan(vehicle: dict[str, Any]) -> None:
+    """A release high enough to choose its brake: a plan aimed below the middle flies a flatter
+    glide (a lower mean authority, nearer its aim) than the default plan."""
+    heading, _ = wind_triangle(0.0, CROSS, 7.0)
+    p0 = [-200.0, 0.0, 170.0]
+    mid = plan(p0, heading, WINDOW, vehicle["envelope"], CROSS, budget=vehicle["budget"])
+    low = plan(p0, heading, WINDOW, vehicle["envelope"], CROSS,
+               PlannerSettings(target_authority=0.3), budget=vehicle["budget"])
+    assert low.authority < mid.authority - 0.1
+    assert abs(low.authority - 0.3) < abs(mid.authority - 0.3)
+    assert low.brake < mid.brake

@@ -73,6 +73,11 @@ class PlannerSettings:
     wind_time_constant : float
         Time constant of the mean wind the re-plans use
         (:class:`~mpc_parafoil.guidance.mean_wind.MeanWindEstimator`), s (default 5).
+    target_authority : float
+        Brake authority the plans aim for, in (0, 1) (0 the best ground glide, 1 the steepest;
+        default 0.5, the middle: as much brake to stretch the glide as to steepen it). Above
+        the middle a plan keeps more of the brake for a vehicle that sinks faster than
+        planned; a vehicle that sinks slower can still burn altitude by re-planning.
     """
 
     margin: float = 0.05
@@ -92,6 +97,7 @@ class PlannerSettings:
     authority_tolerance: float = 0.25
     replan_final_length: float = 15.0
     wind_time_constant: float = 5.0
+    target_authority: float = 0.5
 
     def __post_init__(self) -> None:
         rules: dict[str, _Rule] = {
@@ -106,6 +112,7 @@ class PlannerSettings:
             "freeze_height": _NONNEG,
             "authority_tolerance": ("in (0, 1]", lambda v: 0.0 < v <= 1.0),
             "replan_final_length": _POS, "wind_time_constant": _POS,
+            "target_authority": ("in (0, 1)", lambda v: 0.0 < v < 1.0),
         }
         for f in fields(self):
             value = getattr(self, f.name)

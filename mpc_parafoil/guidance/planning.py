@@ -43,8 +43,10 @@ CANDIDATES = 6  # flyable candidates compared per brake
 W_AUTHORITY, W_LENGTH, W_FACADE, W_LAST_RESORT, W_LOOP = 4.0, 0.1, 1.0, 10.0, 0.01
 
 
-def brake_order(envelope: GlideEnvelope, chi_f: float, w: Array, max_brake: float) -> list[float]:
-    """Planned brakes in ``[0, max_brake]``, nearest mid-range authority on the final first."""
+def brake_order(envelope: GlideEnvelope, chi_f: float, w: Array, max_brake: float,
+                target: float = 0.5) -> list[float]:
+    """Planned brakes in ``[0, max_brake]``, nearest the ``target`` authority on the final
+    first."""
     brakes = np.linspace(0.0, max_brake, N_BRAKES)
     lo, hi = glide_limits(envelope, [chi_f], w, 0.0)[0]
     auth = []
@@ -53,7 +55,7 @@ def brake_order(envelope: GlideEnvelope, chi_f: float, w: Array, max_brake: floa
         sink = float(np.interp(b, envelope.delta_s, envelope.sink_rate))
         g = envelope.ground_glide_ratios(chi_f, w)  # per polar brake
         g_b = float(np.interp(b, envelope.delta_s, np.nan_to_num(g, nan=v / sink)))
-        auth.append(abs((1 / g_b - 1 / hi) / (1 / lo - 1 / hi) - 0.5) if hi > lo else 0.0)
+        auth.append(abs((1 / g_b - 1 / hi) / (1 / lo - 1 / hi) - target) if hi > lo else 0.0)
     return [float(b) for _, b in sorted(zip(auth, brakes, strict=True))]
 
 
@@ -67,12 +69,14 @@ def segment_authority(path: PathDatabase, limits: Array) -> Array:
 
 def objective(path: PathDatabase, authority: Array, clearance: float, s: PlannerSettings,
               last_resort: bool, loops: int, reference_length: float) -> float:
-    """Selection objective (smaller is better): ``4 mean((f - 0.5)^2)`` length-weighted over the
+    """Selection objective (smaller is better): ``4 mean((f - f_t)^2)`` length-weighted over the
     segments, plus ``0.1 L / L_ref`` (path length over the straight distance plus the final),
     plus ``(1 - (c - c_0) / c_0)^2`` when the facade clearance ``c`` is below twice the required
-    ``c_0``, plus 10 for a last resort and 0.01 per orbit."""
+    ``c_0``, plus 10 for a last resort and 0.01 per orbit; ``f_t`` is
+    ``settings.target_authority``."""
     lengths = path.segment_lengths()
-    auth = float(np.sum(lengths * (authority - 0.5) ** 2) / max(lengths.sum(), 1e-9))
+    auth = float(np.sum(lengths * (authority - s.target_authority) ** 2)
+                 / max(lengths.sum(), 1e-9))
     j = W_AUTHORITY * auth + W_LENGTH * path.length() / reference_length + W_LOOP * loops
     c0 = s.facade_clearance
     if c0 > 0.0 and math.isfinite(clearance) and clearance < 2.0 * c0:
@@ -137,7 +141,7 @@ def search(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w
     for final_length in finals or dict.fromkeys((s.final_length, s.min_final_length)):
         for chi_f in final_tracks(target, p0, w, s):
             found = 0
-            for brake in brake_order(envelope, chi_f, w, s.max_brake):
+            for brake in brake_order(envelope, chi_f, w, s.max_brake, s.target_authority):
                 ap = approach(p0, heading, target, envelope, w, s, budget, chi_f,
                               final_length, brake)
                 if ap is None or not ap.problem.shortest_length() <= ap.problem.length:

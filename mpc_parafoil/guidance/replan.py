@@ -75,7 +75,8 @@ class Replanner:
     as long as the distance left to the target along the final track (less the release run
     and ``replan_final_length``), so a vehicle already on the final gets a shorter final with
     a pattern before it that takes up the energy. An energy re-plan is kept only when it
-    brings the authority nearer the middle of the band than the path being flown.
+    brings the authority nearer ``target_authority`` (the middle of the band by default) than
+    the path being flown.
 
     Parameters
     ----------
@@ -233,9 +234,11 @@ class Replanner:
         if along is not None and why.startswith("brake authority"):
             old = energy_state(current_plan.path, along, p[2], self.envelope, w).authority
             got = energy_state(new.path, 0.0, p[2], self.envelope, w).authority
-            if abs(got - 0.5) >= abs(old - 0.5):
+            mid = s.target_authority
+            if abs(got - mid) >= abs(old - mid):
                 self.events.append(ReplanEvent(float(t), why, False,
-                                               f"no plan nearer the middle (best {got:.2f})"))
+                                               f"no plan nearer the target authority {mid:.2f} "
+                                               f"(best {got:.2f})"))
                 return current_plan
         self.events.append(ReplanEvent(float(t), why, True))
         return new
