@@ -23,7 +23,11 @@ The four drops were re-recorded when the air-relative planner replaced the earli
 plans changed on purpose; the libraries and the controller steps did not move). The three
 libraries' ``Makefile`` (the ``arm`` target of the Cortex-M7 build) and the NMPC's ``pf_nmpc.h``
 (it names the shooting interval) were re-recorded when those were added; the C sources and the
-steps did not move.
+steps did not move. The DAQP NMPC's ``pf_nmpc.c``, ``pf_nmpc_funcs.c``/``.h`` and
+``pf_nmpc_daqp_alloc.c`` and the OSQP NMPC's ``pf_nmpc.c`` were re-recorded when the DAQP
+library's condensing moved into the C, interval by interval (for its static RAM; the arena
+sized without the spare quarter) and both libraries' shifted guess into ``grad_``; the Python
+steps, the drops and the linear MPC's library did not move.
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 

@@ -6,11 +6,14 @@ previous solution shifted by one step), linearize, solve the QP, take the full s
 iteration; from a cold start SQP iterations up to ``max_iter`` until converged), and accept it
 or fall back. The C for
 
-* ``pf_nmpc_linearize(w, p)``: the controller's own linearization (model, exact interval
-  Jacobians, cost, constraints, Gauss-Newton Hessian), with the QP condensed onto the inputs
-  and slacks (``qp_solver="daqp"``, the default: outputs
-  :data:`~mpc_parafoil.control.nmpc_qp.CONDENSED_OUTPUTS`) or as the sparse QP's data
-  (``qp_solver="osqp"``: ``f, grad, g, c, Px, Ax``);
+* with ``qp_solver="daqp"`` (the default), ``pf_nmpc_terms(w, p)`` (cost, gradient,
+  Gauss-Newton Hessian, constraints and their Jacobian: the controller's ``terms``) and
+  ``pf_nmpc_interval_jac(x, u, wind)`` (its interval with the exact Jacobians, called once
+  per interval), from which the C condenses the QP onto the inputs and slacks stage by stage
+  (:mod:`~mpc_parafoil.codegen.nmpc_condense_c`: the numbers of the controller's condensed
+  linearization, :data:`~mpc_parafoil.control.nmpc_qp.CONDENSED_OUTPUTS`, to rounding, without
+  its stored ``T``); with ``qp_solver="osqp"``, ``pf_nmpc_linearize(w, p)``: the sparse QP's
+  data ``f, grad, g, c, Px, Ax``;
 * ``pf_nmpc_defects(w, p) -> g``: its ``nmpc_defects`` (the primal residual after the step);
 * ``pf_nmpc_cold(p) -> w`` and ``pf_nmpc_shift(w, p) -> w``: the initial guesses, built from
   its ``rollout`` and ``interval`` Functions and checked against its ``initial_guess``
@@ -22,7 +25,8 @@ flows into the C. The QP solver follows the controller's ``qp_solver``:
 * ``"daqp"``: DAQP's C sources of the installed version (:mod:`~mpc_parafoil.codegen.daqp_sources`)
   with its workspace on a static arena, set up at init and updated in place from a cold
   working set every step, as :class:`~mpc_parafoil.control.nmpc_qp.CondensedQP` does in Python:
-  the Python twin (:func:`python_twin`) is the controller itself;
+  the Python twin (:func:`python_twin`) is the controller itself (its QP data equal the C's to
+  rounding);
 * ``"osqp"``: OSQP's embedded code in mode 2 (``parameters="matrices"``: the values of ``P``
   and ``A`` are updated and the KKT matrix refactorized every step, ``rho`` adapts as in
   Python). Embedded OSQP does not polish: the twin is the controller set up without polishing.
@@ -56,8 +60,9 @@ from mpc_parafoil.codegen.common import (
 )
 from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES, daqp_sources
 from mpc_parafoil.codegen.nmpc_c import ACCEPT_C, SOURCE, SUPPORT_C, c_array, header, state_c
+from mpc_parafoil.codegen.nmpc_condense_c import CONDENSE_C, PC_IN_M_DECL, PC_OWN_DECL
 from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
-from mpc_parafoil.control.nmpc_qp import CONDENSED_OUTPUTS, box_rows
+from mpc_parafoil.control.nmpc_qp import DAQP_INF, box_rows
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.trim import trim
 
@@ -110,8 +115,8 @@ def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> N
     """The :class:`NonlinearMPC` whose steps are those of the generated library to rounding.
 
     With ``qp_solver="daqp"`` (the default) the controller itself: the C makes the same DAQP
-    calls on the same data. With ``qp_solver="osqp"`` its OSQP runs with the embedded settings
-    (no polishing).
+    calls on the same data (to rounding: the C condenses interval by interval). With
+    ``qp_solver="osqp"`` its OSQP runs with the embedded settings (no polishing).
 
     Parameters
     ----------
@@ -213,18 +218,35 @@ def _guess_functions(mpc: NonlinearMPC) -> list[ca.Function]:
                        "one step (last state duplicated or extended by F), got another guess")
 
 
+def _stage_functions(mpc: NonlinearMPC) -> list[ca.Function]:
+    """The condensed step's linearization in two parts, which the C condenses stage by stage
+    (:mod:`~mpc_parafoil.codegen.nmpc_condense_c`): ``pf_nmpc_terms(w, p) -> (f, grad, Px, c,
+    Jc)`` (cost, gradient, nonzeros of the upper-triangular Hessian and of ``J_c``: the
+    controller's own ``terms`` on SX symbols) and ``pf_nmpc_interval_jac(x, u, wind) -> (xf,
+    A, B)`` (its ``interval_jacobian``, called once per interval, dense Jacobians)."""
+    fn = mpc.problem.functions
+    ws, ps = ca.SX.sym("w", mpc.nw), ca.SX.sym("p", mpc.np_)
+    f, grad, H, c, Jc = fn["terms"](ws, ps)
+    terms = ca.Function(f"pf_{NAME}_terms", [ws, ps], [f, ca.densify(grad), H, ca.densify(c), Jc],
+                        ["w", "p"], ["f", "grad", "Px", "c", "Jc"])
+    x, u, wd = ca.MX.sym("x", NX), ca.MX.sym("u", NU), ca.MX.sym("wind", 3)
+    jac = ca.Function(f"pf_{NAME}_interval_jac", [x, u, wd],
+                      [ca.densify(o) for o in fn["interval_jacobian"](x, u, wd)],
+                      ["x", "u", "wind"], ["xf", "A", "B"])
+    return [terms, jac]
+
+
 def _functions(mpc: NonlinearMPC) -> list[ca.Function]:
     w, p = ca.MX.sym("w", mpc.nw), ca.MX.sym("p", mpc.np_)
     fn = mpc.problem.functions
-    if mpc.settings.qp_solver == "daqp":  # the condensed QP's data, as the controller's
-        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(fn["step_linearize"](w, p)),
-                          ["w", "p"], list(CONDENSED_OUTPUTS))
+    if mpc.settings.qp_solver == "daqp":  # the condensed QP's data, condensed in the C
+        lin = _stage_functions(mpc)
     else:
-        lin = ca.Function(f"pf_{NAME}_linearize", [w, p], list(fn["linearize"](w, p)),
-                          ["w", "p"], ["f", "grad", "g", "c", "Px", "Ax"])
+        lin = [ca.Function(f"pf_{NAME}_linearize", [w, p], list(fn["linearize"](w, p)),
+                           ["w", "p"], ["f", "grad", "g", "c", "Px", "Ax"])]
     defects = ca.Function(f"pf_{NAME}_defects", [w, p], [fn["defects"](w, p)], ["w", "p"],
                           ["g"])
-    return [lin, defects, *_guess_functions(mpc)]
+    return [*lin, defects, *_guess_functions(mpc)]
 
 
 def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLibrary:
@@ -324,14 +346,33 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
     s = mpc.settings
     nzc = mpc.nw - pb.n_defects
     nms = len(box)
-    P = pb.hessian_sparsity
+    P, J = pb.hessian_sparsity, pb.constraint_sparsity
+    if P is None or J is None:
+        raise CodegenError("NonlinearMPC problem: expected the Hessian's and J_c's sparsity, "
+                           "got None")
+    gen_of = np.full(pb.n_constraints, -1)
+    gen_of[gen] = np.arange(len(gen))
+    # the nonzero of each simple bound's row (its only one: box_rows), in J_c's CSC order
+    jrow, jcol = np.array(J.row()), np.repeat(np.arange(J.shape[1]), np.diff(J.colind()))
+    box_nz = [int(np.flatnonzero((jrow == r) & (jcol == pb.n_defects + j))[0])
+              for j, r in enumerate(box)]
+    inf = DAQP_INF
+    # P_c in DAQP's M (nzc x len(gen)), which DAQP forms after its last read of H
+    pc_in_m = len(gen) >= nzc
     source = daqp_c.SOURCE.substitute(
-        finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C,
+        finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C, condense=CONDENSE_C,
         ng=pb.n_defects, nc=pb.n_constraints, nzc=nzc, ngen=len(gen), nms=nms, nnzp=P.nnz(),
+        nnzj=J.nnz(), iwind=NX + ref_layout(mpc)["wind"][0],
         step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
         iter_limit=s.qp_max_iter, rows=c_array("rows_", np.concatenate([box, gen]), "int"),
+        gen_of=c_array("gen_of_", gen_of, "int"), box_nz=c_array("box_nz_", box_nz, "int"),
         p_colind=c_array("p_colind_", P.colind(), "int"), p_row=c_array("p_row_", P.row(), "int"),
-        state=state_c(funcs))
+        jc_colind=c_array("jc_colind_", J.colind(), "int"),
+        jc_row=c_array("jc_row_", J.row(), "int"),
+        c_lo=c_array("c_lo_", np.where(np.isfinite(pb.c_lower), pb.c_lower, -inf)),
+        c_hi=c_array("c_hi_", np.where(np.isfinite(pb.c_upper), pb.c_upper, inf)),
+        pc_in_m=int(pc_in_m), pc_decl=PC_IN_M_DECL if pc_in_m else PC_OWN_DECL,
+        state=state_c(funcs, ("a_", len(gen) * nzc)))
     (folder / f"pf_{NAME}_daqp_alloc.h").write_text(daqp_c.ALLOC_HEADER)
     (folder / f"pf_{NAME}_daqp_alloc.c").write_text(daqp_c.ALLOC_SOURCE.substitute(
         bytes=daqp_c.arena_bytes(nzc, pb.n_constraints, nms), align=daqp_c.ALIGN))

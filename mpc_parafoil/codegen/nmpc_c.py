@@ -21,17 +21,26 @@ __all__ = ["ACCEPT_C", "SOURCE", "SUPPORT_C", "c_array", "header", "integrator_d
 
 NAME = "nmpc"
 
-def state_c(funcs: list[Any]) -> str:
+def state_c(funcs: list[Any], work_in: tuple[str, int] | None = None) -> str:
     """C of the step's state shared by the OSQP and the DAQP step: the plan, the fallback
-    counters and CasADi's work arrays sized for ``funcs`` (the generated Functions)."""
+    counters and CasADi's work arrays sized for ``funcs`` (the generated Functions).
+
+    ``work_in = (buffer, length)`` puts CasADi's real work array into that buffer (of that
+    many doubles) when it is large enough: one that is not in use while a generated Function
+    runs."""
     def most(attr: str) -> int:
         return max(max(getattr(f, attr)() for f in funcs), 1)
 
+    if work_in is not None and most("sz_w") <= work_in[1]:
+        work = (f"/* CasADi's work ({most('sz_w')} doubles) in {work_in[0]}, unused while a "
+                f"generated Function runs */\nstatic casadi_real *const work_ = {work_in[0]};\n")
+    else:
+        work = f"static casadi_real work_[{most('sz_w')}];\n"
     return (f"static double plan_[NH * PF_NMPC_NU];\n"
             f"static const casadi_real *arg_[{most('sz_arg')}];\n"
             f"static casadi_real *res_[{most('sz_res')}];\n"
             f"static casadi_int iw_[{most('sz_iw')}];\n"
-            f"static casadi_real work_[{most('sz_w')}];\n"
+            f"{work}"
             "static int have_w_ = 0;\nstatic int plan_start_ = 0;\nstatic int plan_len_ = 0;\n"
             "static int fallbacks_ = 0;\n")
 
@@ -59,10 +68,10 @@ SUPPORT_C = """static void fallback(double *u, pf_nmpc_info *info, int status)
     info->fallbacks = fallbacks_;
 }
 
-/* the initial guess: the rollout of the (clipped) last input, or the shifted solution */
+/* the initial guess: the rollout of the (clipped) last input, or the shifted solution (shifted
+   in grad_, which the linearization overwrites next) */
 static void initial_guess(void)
 {
-    static double shifted[NW];
     arg_[0] = p_;
     res_[0] = w_;
     if (!have_w_) {
@@ -71,9 +80,9 @@ static void initial_guess(void)
     }
     arg_[0] = w_;
     arg_[1] = p_;
-    res_[0] = shifted;
+    res_[0] = grad_;
     pf_nmpc_shift(arg_, res_, iw_, work_, 0);
-    memcpy(w_, shifted, sizeof shifted);
+    memcpy(w_, grad_, sizeof w_);
 }
 
 

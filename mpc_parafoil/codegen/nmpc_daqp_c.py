@@ -2,10 +2,17 @@
 
 Used by :func:`mpc_parafoil.codegen.nmpc.generate` when the controller's ``qp_solver`` is
 ``"daqp"`` (the default). The step mirrors :meth:`NonlinearMPC.solve` with ``solver="rti"`` and
-:class:`~mpc_parafoil.control.nmpc_qp.CondensedQP`: the generated condensed linearization gives
-the dense QP in the inputs and slacks, one DAQP workspace set up at init is updated with it from
-a cold working set and solved, and the step is expanded through the forward recursion
+:class:`~mpc_parafoil.control.nmpc_qp.CondensedQP`: the linearization and the condensing
+(:mod:`~mpc_parafoil.codegen.nmpc_condense_c`, interval by interval, without the stored ``T``)
+give the dense QP in the inputs and slacks, one DAQP workspace set up at init is updated with
+it from a cold working set and solved, and the step is expanded through the forward recursion
 ``dX = T z + t``.
+
+Static RAM is shared between the step's phases: ``P_c`` is written into DAQP's own ``M``
+buffer (DAQP reads ``H`` only while it factorizes it, before it forms ``M`` from ``A``; a
+solve with proximal terms, which would read ``H`` again, is refused), CasADi's work array is
+DAQP's ``A`` (unused while a generated Function runs), and the dual residual is formed from
+the stage data instead of ``P_c`` and ``A_c``.
 
 DAQP allocates its workspace with ``malloc`` and ``calloc`` while it is set up (in
 ``pf_nmpc_init``) and never after. Its translation units are compiled through wrappers that
@@ -26,8 +33,12 @@ ALIGN = 16
 def arena_bytes(n: int, m: int, ms: int) -> int:
     """Bytes of DAQP's workspace for ``n`` variables, ``m`` constraints (``ms`` simple bounds),
     no soft constraints: the allocations of ``allocate_daqp_workspace``,
-    ``allocate_daqp_ldp`` (with ``R^-1`` and ``v``) and the settings, each rounded up to
-    :data:`ALIGN`, plus a quarter and 4 KiB of margin.
+    ``allocate_daqp_ldp`` (with ``R^-1`` and ``v``) and the settings (512 bytes: more than
+    ``sizeof(DAQPSettings)``), each rounded up to :data:`ALIGN`, plus a 64th and 1 KiB of
+    margin, in whole 256-byte blocks. The list is that of the vendored DAQP
+    (:mod:`~mpc_parafoil.codegen.daqp_sources`; measured with ``pf_nmpc_daqp_arena_used``:
+    128,336 bytes used of 128,704 counted at ``N = 20``); a version that allocates more makes
+    ``pf_nmpc_init`` fail (its allocation returns ``NULL``), not overrun the arena.
 
     Parameters
     ----------
@@ -39,7 +50,7 @@ def arena_bytes(n: int, m: int, ms: int) -> int:
     sizes += [m * d, n * (m - ms) * d, max(m - ms, 1) * d, m * d, m * d, m * i,
               (n + 1) * n // 2 * d, n * d, 512]
     total = sum((s + ALIGN - 1) // ALIGN * ALIGN for s in sizes)
-    return (total + total // 4 + 4096 + 4095) // 4096 * 4096
+    return (total + total // 64 + 1024 + 255) // 256 * 256
 
 
 ALLOC_HEADER = """/* pf_nmpc_daqp_alloc.h: DAQP's heap calls mapped onto a static arena. Generated.
@@ -137,32 +148,38 @@ SOURCE = Template("""/* pf_nmpc.c: the NMPC RTI step, condensed QP on DAQP. Gene
 #define NMS ${nms}
 #define NUN (PF_NMPC_NU * NH)
 #define NNZP ${nnzp}
+#define NNZJ ${nnzj}
 #define IU PF_NMPC_Z_U
+#define IWIND ${iwind}
 #define STEP_TOL ${step_tol}
 #define KKT_TOL ${kkt_tol}
 #define MAX_SQP ${max_iter}
+#define PC_IN_M ${pc_in_m}
 #define QP_ITER_LIMIT ${iter_limit}
 
 ${rows}
+${gen_of}
+${box_nz}
 ${p_colind}
 ${p_row}
+${jc_colind}
+${jc_row}
+${c_lo}
+${c_hi}
 
 static double w_[NW];
 static double p_[NP];
-/* the outputs of pf_nmpc_linearize: f, grad, g, c, Px, Pc, qc, Ac, lc, uc, T, t */
+/* the linearization: f, grad, g, c and the nonzeros of P and J_c (the rest in condense.c) */
 static double f_[1];
 static double grad_[NW];
 static double g_[NG];
 static double c_[NCON];
 static double px_[NNZP];
-static double pc_[NZC * NZC];
+static double jc_[NNZJ > 0 ? NNZJ : 1];
+/* DAQP's problem: H = P_c, f = q_c, A (the general rows of A_c) row-major, the simple bounds
+   first */
+${pc_decl}
 static double qc_[NZC];
-static double ac_[NCON * NZC];
-static double lc_[NCON];
-static double uc_[NCON];
-static double tm_[NG * NUN];
-static double tv_[NG];
-/* DAQP's problem: A row-major, the simple bounds first */
 static double a_[NGEN * NZC > 0 ? NGEN * NZC : 1];
 static double bu_[NCON];
 static double bl_[NCON];
@@ -172,26 +189,24 @@ static double lam_[NCON];
 static double d_[NW];
 static double pd_[NW];
 static double yc_[NCON];
-#define NOUT 12
-static double *const lin_out_[NOUT] = {f_, grad_, g_, c_, px_, pc_, qc_, ac_, lc_, uc_, tm_, tv_};
-static const int lin_len_[NOUT] = {1, NW, NG, NCON, NNZP, NZC * NZC, NZC, NCON * NZC, NCON, NCON,
-                                   NG * NUN, NG};
 static DAQPWorkspace daqp_;
 static DAQPProblem qp_;
 static int daqp_ready_ = 0;
 ${state}
 ${finite_all}
+${condense}
 /* DAQP's workspace, set up once on placeholder data (H = I, zero rows, no bounds) as
    mpc_parafoil.control.nmpc_qp.CondensedQP does; every step updates it in place */
 static int setup_qp(void)
 {
+    double *h = PC_IN_M ? a_ : pc_;  /* the placeholder H = I (in a_ until M exists) */
     int i;
-    memset(pc_, 0, sizeof pc_);
+    memset(a_, 0, sizeof a_);
+    memset(h, 0, sizeof(double) * NZC * NZC);
     for (i = 0; i < NZC; i++) {
-        pc_[i * NZC + i] = 1.0;
+        h[i * NZC + i] = 1.0;
     }
     memset(qc_, 0, sizeof qc_);
-    memset(a_, 0, sizeof a_);
     memset(sense_, 0, sizeof sense_);
     for (i = 0; i < NCON; i++) {
         bu_[i] = DAQP_INF;
@@ -202,7 +217,7 @@ static int setup_qp(void)
     qp_.n = NZC;
     qp_.m = NCON;
     qp_.ms = NMS;
-    qp_.H = pc_;
+    qp_.H = h;
     qp_.f = qc_;
     qp_.A = a_;
     qp_.bupper = bu_;
@@ -220,6 +235,10 @@ static int setup_qp(void)
     if (setup_daqp(&qp_, &daqp_, NULL) < 0) {
         return 1;
     }
+#if PC_IN_M
+    pc_ = daqp_.M;
+    qp_.H = pc_;
+#endif
     return 0;
 }
 
@@ -261,32 +280,21 @@ static int qp_status(int exitflag)
     }
 }
 
-/* the condensed QP: fill DAQP's data, solve from a cold working set, expand the step into d_
-   and the multipliers into yc_; returns PF_NMPC_STATUS_SOLVED or why not */
+/* the condensed QP (DAQP's data filled by condense): update DAQP, solve from a cold working
+   set, expand the step into d_ and the multipliers into yc_; returns PF_NMPC_STATUS_SOLVED or
+   why not */
 static int solve_qp(int *iterations)
 {
     DAQPResult res;
     int flag;
     int i;
-    int j;
-    for (j = 0; j < NMS; j++) {
-        if (ac_[rows_[j] + (size_t)j * NCON] != 1.0) {
-            return PF_NMPC_STATUS_FAILED;
-        }
-    }
-    for (i = 0; i < NGEN; i++) {
-        for (j = 0; j < NZC; j++) {
-            a_[(size_t)i * NZC + j] = ac_[rows_[NMS + i] + (size_t)j * NCON];
-        }
-    }
-    for (i = 0; i < NCON; i++) {
-        bu_[i] = uc_[rows_[i]];
-        bl_[i] = lc_[rows_[i]];
-    }
     flag = daqp_update_ldp(DAQP_UPDATE_Rinv | DAQP_UPDATE_M | DAQP_UPDATE_v | DAQP_UPDATE_d
                            | DAQP_UPDATE_sense, &daqp_, &qp_);
     if (flag < 0) {
         return qp_status(flag);
+    }
+    if (PC_IN_M && daqp_.n_prox > 0) {  /* a proximal solve would read P_c, now M */
+        return PF_NMPC_STATUS_FAILED;
     }
     memset(&res, 0, sizeof res);
     res.x = z_;
@@ -299,43 +307,32 @@ static int solve_qp(int *iterations)
     for (i = 0; i < NCON; i++) {
         yc_[rows_[i]] = lam_[i];
     }
-    for (i = 0; i < NG; i++) {
-        double v = 0.0;
-        for (j = 0; j < NUN; j++) {
-            v += tm_[i + (size_t)j * NG] * z_[j];
-        }
-        d_[i] = v + tv_[i];
-    }
+    forward(z_, d_);
     memcpy(d_ + NG, z_, sizeof z_);
     return PF_NMPC_STATUS_SOLVED;
 }
 
-/* the NLP's stationarity residual with the QP's multipliers (CondensedQP's dual residual) */
+/* the NLP's stationarity residual with the QP's multipliers (CondensedQP's dual residual:
+   P d on the state rows, P d - r on z's). The condensed QP's own stationarity residual
+   r = P_c z + q_c + A_c^T y is T_z^T v_x + v_z with v = P d + grad + J_c^T y (d = [T z + t; z]),
+   which needs neither P_c nor A_c: v in grad_ and r in qc_, both free after the solve */
 static double dual_residual(void)
 {
     double dual = 0.0;
     int i;
     int j;
     int k;
-    memset(pd_, 0, sizeof pd_);
+    sym_times(d_, pd_);
     for (j = 0; j < NW; j++) {
-        for (k = p_colind_[j]; k < p_colind_[j + 1]; k++) {
-            i = p_row_[k];
-            pd_[i] += px_[k] * d_[j];
-            if (i != j) {
-                pd_[j] += px_[k] * d_[i];
-            }
+        double v = grad_[j] + pd_[j];
+        for (k = jc_colind_[j]; k < jc_colind_[j + 1]; k++) {
+            v += jc_[k] * yc_[jc_row_[k]];
         }
+        grad_[j] = v;
     }
+    adjoint(grad_, 0, qc_);
     for (j = 0; j < NZC; j++) {
-        double r = qc_[j];
-        for (i = 0; i < NZC; i++) {
-            r += pc_[i + (size_t)j * NZC] * z_[i];
-        }
-        for (i = 0; i < NCON; i++) {
-            r += ac_[i + (size_t)j * NCON] * yc_[i];
-        }
-        pd_[NG + j] -= r;
+        pd_[NG + j] -= j < NUN ? qc_[j] : grad_[NG + j];
     }
     for (i = 0; i < NW; i++) {
         dual = fmax(dual, fabs(pd_[i]));
@@ -364,17 +361,14 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
         int qp_its = 0;
         int qp;
         info->sqp_iterations = it;
-        arg_[0] = w_;
-        arg_[1] = p_;
-        for (i = 0; i < NOUT; i++) {
-            res_[i] = lin_out_[i];
+        if (!linearize()) {
+            fallback(u, info, PF_NMPC_STATUS_FAILED);
+            return 0;
         }
-        pf_nmpc_linearize(arg_, res_, iw_, work_, 0);
-        for (i = 0; i < NOUT; i++) {
-            if (!finite_all(lin_out_[i], lin_len_[i])) {
-                fallback(u, info, PF_NMPC_STATUS_FAILED);
-                return 0;
-            }
+        qp = condense();
+        if (qp != 1) {
+            fallback(u, info, PF_NMPC_STATUS_FAILED);
+            return 0;
         }
         qp = solve_qp(&qp_its);
         info->iterations += qp_its;

@@ -323,7 +323,10 @@ class NMPCProblem(_Problem):
     parameters : mapping
         ``name -> (start, length)`` of each block of ``p`` (``x0`` first).
     functions : mapping
-        The named CasADi Functions: ``interval`` ``(x, u, wind) -> xf``, ``linearize``
+        The named CasADi Functions: ``interval`` ``(x, u, wind) -> xf``,
+        ``interval_jacobian`` ``(x, u, wind) -> (xf, A, B)`` (its exact Jacobians),
+        ``terms`` ``(w, p) -> (f, grad, P, c, J_c)`` (cost, gradient, upper-triangular
+        Gauss-Newton Hessian, constraints and their Jacobian, all but the model), ``linearize``
         (the sparse QP's data), ``step_linearize`` (what an SQP iteration calls: the condensed
         QP's data on DAQP, else ``linearize``), ``defects``, ``rollout``, ``merit``.
     hessian_sparsity, jacobian_sparsity, constraint_sparsity : casadi.Sparsity

@@ -362,8 +362,9 @@ class NonlinearMPC(PathStep, NMPCIterations):
                 "r_rate_da", "terminal_weight", "slack_l1", "slack_l2")},
             n_variables=self.nw, n_parameters=self.np_, n_defects=self._ng,
             n_constraints=self._nc, input_offset=self._iu, parameters=parameter_layout(N),
-            functions={"interval": F, "linearize": lin, "step_linearize": step_lin,
-                       "defects": defects, "rollout": rollout, "merit": merit},
+            functions={"interval": F, "interval_jacobian": FJ, "terms": terms,
+                       "linearize": lin, "step_linearize": step_lin, "defects": defects,
+                       "rollout": rollout, "merit": merit},
             hessian_sparsity=self._P_sp, jacobian_sparsity=self._A_sp,
             constraint_sparsity=Jcv.sparsity(), c_lower=self._cl, c_upper=self._cu,
             condensed=self._condensed)

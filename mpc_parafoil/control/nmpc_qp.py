@@ -162,7 +162,8 @@ class CondensedQP:
     One DAQP workspace is set up at construction (placeholder data: ``H = I``, zero rows,
     infinite bounds) and updated in place with every QP, from a cold working set (all
     constraints inactive): the same calls, on the same memory layouts, as the generated C
-    (``mpc_parafoil/codegen/nmpc_daqp_c.py``), which therefore reproduces these solves.
+    (``mpc_parafoil/codegen/nmpc_daqp_c.py``), which condenses the same QP stage by stage
+    (equal to rounding) and therefore reproduces these solves.
 
     Parameters
     ----------
