@@ -26,7 +26,9 @@ pytestmark = [pytest.mark.cc, pytest.mark.skipif(
 
 C_TO_TWIN_TOL = 1e-6  # C vs the Python twin (same QPs, same QP solver settings): rounding only
 C_TO_NMPC_TOL = 1e-4  # C vs NonlinearMPC as it flies (OSQP: polished in Python; qp_eps = 1e-8)
-DAQP_C_TOL = 1e-10  # DAQP: the twin is the controller itself, same calls on the same data
+DAQP_C_TOL = 1e-10  # DAQP: the twin is the controller itself, same calls on data equal to
+# rounding (the C condenses interval by interval, Python in one CasADi Function)
+ONBOARD_RAM = 256 * 1024  # bytes: static RAM target of an STM32H7-class computer (issue 19)
 DROP_MISS_TOL = 1e-3  # m, miss distance of the C closed loop vs the Python closed loop
 SHORT_DROP = {"release_height": 35.0, "release_distance": 70.0}  # 13 s: the default is 23 s
 DROP_COMMAND_TOL = 1e-4  # commands of the two closed loops, step by step
@@ -95,6 +97,15 @@ def test_c_library_needs_only_libc_libm_and_never_allocates(report: dict[str, ob
     assert valgrind["clean"] is True, valgrind["summary"]
     assert valgrind["steps"] == gen.VALGRIND_STEPS
     assert 0 < report["static_ram_bytes"] < 4_000_000  # type: ignore[operator]
+
+
+def test_daqp_library_fits_the_onboard_ram(report: dict[str, object], mpc: NonlinearMPC
+                                           ) -> None:
+    """The DAQP library's static RAM (data + bss, DAQP's arena included) is at most 256 KiB:
+    the condensing keeps neither T nor its products, P_c shares DAQP's M."""
+    if mpc.settings.qp_solver != "daqp":
+        pytest.skip("the OSQP library holds OSQP's KKT workspace")
+    assert report["static_ram_bytes"] <= ONBOARD_RAM  # type: ignore[operator]
 
 
 def test_generated_guess_is_the_controllers(mpc: NonlinearMPC) -> None:
