@@ -14,7 +14,8 @@ Without ``--settings`` the library is the controller ``mpc-parafoil drop`` flies
 those of :class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
 :class:`~mpc_parafoil.control.nmpc.NMPCSettings`, in an ``[lmpc]`` / ``[nmpc]`` table or at the
 top level. ``--verbose`` prints the compiler's warnings (the JSON always lists them under
-``warnings``).
+``warnings``). ``--qp-solver daqp`` gives the ``lmpc`` library on DAQP instead of embedded OSQP
+(:mod:`~mpc_parafoil.codegen.lmpc_daqp`, the same API).
 """
 
 from __future__ import annotations
@@ -59,6 +60,10 @@ def add_parser(subparsers: Any) -> None:
                         "horizon)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default solvers/generated/<controller>)")
+    p.add_argument("--qp-solver", choices=("osqp", "daqp"), default=None,
+                   help="QP solver of the lmpc library: embedded OSQP (default) or DAQP "
+                        "(dense active set, docs/codegen.md); the nmpc library follows its "
+                        "settings' qp_solver")
     p.add_argument("--build", action="store_true", help="compile with make (gcc -O2)")
     p.add_argument("--check", action="store_true",
                    help="build, run the seeded rows through C and Python, write check.json "
@@ -105,6 +110,8 @@ def _command_line(args: argparse.Namespace, out: Path) -> str:
     parts = [PROG, "codegen", args.controller, "--vehicle", str(args.vehicle), "--out", str(out)]
     if args.settings is not None:
         parts += ["--settings", str(args.settings)]
+    if getattr(args, "qp_solver", None) is not None:
+        parts += ["--qp-solver", args.qp_solver]
     for flag in ("build", "check", "json", "no_valgrind"):
         if getattr(args, flag, False):
             parts.append("--" + flag.replace("_", "-"))
@@ -119,6 +126,11 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
     from mpc_parafoil.stiffness import warn_fast_modes
     from mpc_parafoil.vehicle import load_vehicle
 
+    qp_solver = getattr(args, "qp_solver", None)
+    if qp_solver is not None and args.controller != "lmpc":
+        raise common.CodegenError(f"--qp-solver: expected it with lmpc only (the nmpc library "
+                                  f"follows its settings' qp_solver), got {qp_solver!r} with "
+                                  f"{args.controller}")
     settings = load_settings(args.controller, args.settings)
     out = args.out if args.out is not None else Path("solvers") / "generated" / args.controller
     if out.exists() and not out.is_dir():
@@ -129,7 +141,10 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
     result: dict[str, Any] = {"controller": args.controller, "vehicle": vehicle,
                               "out": str(out), "command": _command_line(args, out)}
     if args.controller == "lmpc":
-        import mpc_parafoil.codegen.lmpc as gen
+        if qp_solver == "daqp":
+            import mpc_parafoil.codegen.lmpc_daqp as gen
+        else:
+            import mpc_parafoil.codegen.lmpc as gen  # type: ignore[no-redef]
         from mpc_parafoil.control.lmpc import LinearMPC
 
         ctrl: Any = LinearMPC(model, settings)

@@ -58,7 +58,6 @@ from mpc_parafoil.codegen.common import (
     measure_c,
     write_project,
 )
-from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES, daqp_sources
 from mpc_parafoil.codegen.nmpc_c import ACCEPT_C, SOURCE, SUPPORT_C, c_array, header, state_c
 from mpc_parafoil.codegen.nmpc_condense_c import CONDENSE_C, PC_IN_M_DECL, PC_OWN_DECL
 from mpc_parafoil.control.nmpc import NU, NX, NMPCSettings, NonlinearMPC
@@ -327,24 +326,11 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
         raise CodegenError("NonlinearMPC: expected the condensed QP (qp_solver='daqp'), got the "
                            "sparse one")
     box, gen = box_rows(pb.constraint_sparsity, pb.n_defects)
-    src = daqp_sources()
-    daqp_dir = folder / "daqp"
-    if daqp_dir.exists():
-        shutil.rmtree(daqp_dir)
-    for sub in ("src", "include"):
-        shutil.copytree(src / sub, daqp_dir / sub,
-                        ignore=shutil.ignore_patterns("CMakeLists.txt", "*.txt"))
-    if (src / "LICENSE").is_file():
-        shutil.copyfile(src / "LICENSE", daqp_dir / "LICENSE")
-    wrappers = []
-    for name in DAQP_C_FILES:
-        wrap = f"daqp/pf_daqp_{name}"
-        (folder / wrap).write_text(daqp_c.wrapper(name))
-        wrappers.append(wrap)
+    nzc = mpc.nw - pb.n_defects
+    units = daqp_c.embed(folder, NAME, nzc, pb.n_constraints, len(box))
     funcs = _functions(mpc)
     casadi_sources(funcs, folder, f"pf_{NAME}_funcs")
     s = mpc.settings
-    nzc = mpc.nw - pb.n_defects
     nms = len(box)
     P, J = pb.hessian_sparsity, pb.constraint_sparsity
     if P is None or J is None:
@@ -373,11 +359,7 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
         c_hi=c_array("c_hi_", np.where(np.isfinite(pb.c_upper), pb.c_upper, inf)),
         pc_in_m=int(pc_in_m), pc_decl=PC_IN_M_DECL if pc_in_m else PC_OWN_DECL,
         state=state_c(funcs, ("a_", len(gen) * nzc)))
-    (folder / f"pf_{NAME}_daqp_alloc.h").write_text(daqp_c.ALLOC_HEADER)
-    (folder / f"pf_{NAME}_daqp_alloc.c").write_text(daqp_c.ALLOC_SOURCE.substitute(
-        bytes=daqp_c.arena_bytes(nzc, pb.n_constraints, nms), align=daqp_c.ALIGN))
-    return _finish(mpc, folder, vehicle, source, s, [f"pf_{NAME}_daqp_alloc.c", *wrappers],
-                   ["daqp/include"])
+    return _finish(mpc, folder, vehicle, source, s, units, ["daqp/include"])
 
 
 def settings_dict(settings: NMPCSettings) -> dict[str, Any]:

@@ -23,9 +23,14 @@ arena is part of ``static_ram_bytes``.
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
 from string import Template
 
-__all__ = ["ALLOC_HEADER", "ALLOC_SOURCE", "SOURCE", "arena_bytes", "wrapper"]
+from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES, daqp_sources
+
+__all__ = ["ALLOC_HEADER", "ALLOC_SOURCE", "SOURCE", "alloc_files", "arena_bytes", "embed",
+           "wrapper"]
 
 ALIGN = 16
 
@@ -122,10 +127,47 @@ size_t pf_nmpc_daqp_arena_used(void)
 """)
 
 
-def wrapper(name: str) -> str:
-    """The wrapper translation unit of DAQP's ``src/<name>``."""
+def wrapper(name: str, library: str = "nmpc") -> str:
+    """The wrapper translation unit of DAQP's ``src/<name>`` for library ``pf_<library>``."""
     return (f"/* DAQP's {name} with its heap calls on the static arena. Generated. */\n"
-            f"#include \"pf_nmpc_daqp_alloc.h\"\n#include \"src/{name}\"\n")
+            f"#include \"pf_{library}_daqp_alloc.h\"\n#include \"src/{name}\"\n")
+
+
+def alloc_files(library: str, n: int, m: int, ms: int) -> dict[str, str]:
+    """``pf_<library>_daqp_alloc.h`` and ``.c``: :data:`ALLOC_HEADER` and :data:`ALLOC_SOURCE`
+    (written for ``pf_nmpc``) for library ``pf_<library>``, the arena sized by
+    :func:`arena_bytes` for ``n`` variables, ``m`` constraints and ``ms`` simple bounds."""
+    def named(text: str) -> str:
+        return text.replace("pf_nmpc", f"pf_{library}").replace("PF_NMPC", f"PF_{library.upper()}")
+
+    return {f"pf_{library}_daqp_alloc.h": named(ALLOC_HEADER),
+            f"pf_{library}_daqp_alloc.c": named(ALLOC_SOURCE.substitute(
+                bytes=arena_bytes(n, m, ms), align=ALIGN))}
+
+
+def embed(folder: Path, library: str, n: int, m: int, ms: int) -> list[str]:
+    """Copy DAQP's sources (:func:`~mpc_parafoil.codegen.daqp_sources.daqp_sources`, with its
+    licence) to ``folder/daqp`` and write the wrappers and the arena of ``pf_<library>``;
+    returns the translation units to compile (the arena's first)."""
+    src = daqp_sources()
+    daqp_dir = folder / "daqp"
+    if daqp_dir.exists():
+        shutil.rmtree(daqp_dir)
+    for sub in ("src", "include"):
+        shutil.copytree(src / sub, daqp_dir / sub,
+                        ignore=shutil.ignore_patterns("CMakeLists.txt", "*.txt"))
+    if (src / "LICENSE").is_file():
+        shutil.copyfile(src / "LICENSE", daqp_dir / "LICENSE")
+    units = []
+    for name, text in alloc_files(library, n, m, ms).items():
+        (folder / name).write_text(text)
+        if name.endswith(".c"):
+            units.append(name)
+    for name in DAQP_C_FILES:
+        wrap = f"daqp/pf_daqp_{name}"
+        (folder / wrap).write_text(wrapper(name, library))
+        units.append(wrap)
+    return units
 
 
 SOURCE = Template("""/* pf_nmpc.c: the NMPC RTI step, condensed QP on DAQP. Generated. */
