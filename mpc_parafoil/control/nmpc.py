@@ -334,7 +334,10 @@ class NonlinearMPC(PathStep, NMPCIterations):
         # the QP's constraint matrix, values replaced in place each iteration (dual residual)
         self._A_csc = sp.csc_matrix((np.zeros(self._A_sp.nnz()), np.array(self._A_sp.row()),
                                      np.array(self._A_sp.colind())), shape=self._A_sp.shape)
-        self.problem = self._describe(F, lin, step_lin, defects, rollout, merit, Jcv.sparsity())
+        self.problem = self._describe(
+            {"interval": F, "interval_jacobian": FJ, "terms": terms, "linearize": lin,
+             "step_linearize": step_lin, "defects": defects, "rollout": rollout,
+             "merit": merit}, Jcv.sparsity())
         self._cqp: CondensedQP | None = None
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
@@ -369,9 +372,8 @@ class NonlinearMPC(PathStep, NMPCIterations):
                 self._lin_native = self._def_native = self._merit_native = None
                 self._F_native = None
 
-    def _describe(self, F: ca.Function, lin: ca.Function, step_lin: ca.Function,
-                  defects: ca.Function, rollout: ca.Function, merit: ca.Function,
-                  c_sparsity: ca.Sparsity) -> NMPCProblem:
+    def _describe(self, functions: dict[str, ca.Function], c_sparsity: ca.Sparsity
+                  ) -> NMPCProblem:
         """The public problem description the generated C and the twins read."""
         s, N = self.settings, self.settings.horizon
         return NMPCProblem(
@@ -382,8 +384,7 @@ class NonlinearMPC(PathStep, NMPCIterations):
                 "r_rate_da", "terminal_weight", "slack_l1", "slack_l2")},
             n_variables=self.nw, n_parameters=self.np_, n_defects=self._ng,
             n_constraints=self._nc, input_offset=self._iu, parameters=parameter_layout(N),
-            functions={"interval": F, "linearize": lin, "step_linearize": step_lin,
-                       "defects": defects, "rollout": rollout, "merit": merit},
+            functions=functions,
             hessian_sparsity=self._P_sp, jacobian_sparsity=self._A_sp,
             constraint_sparsity=c_sparsity, c_lower=self._cl, c_upper=self._cu,
             condensed=self._condensed)
