@@ -14,8 +14,8 @@ Without ``--settings`` the library is the controller ``mpc-parafoil drop`` flies
 fields of it: those of :class:`~mpc_parafoil.control.lmpc.LinearMPCSettings` or
 :class:`~mpc_parafoil.control.nmpc.NMPCSettings`, in an ``[lmpc]`` / ``[nmpc]`` table or at the
 top level. ``--verbose`` prints the compiler's warnings (the JSON always lists them under
-``warnings``). ``--qp-solver daqp`` gives the ``lmpc`` library on DAQP instead of embedded OSQP
-(:mod:`~mpc_parafoil.codegen.lmpc_daqp`, the same API).
+``warnings``). The ``lmpc`` library solves its QP with DAQP (:mod:`~mpc_parafoil.codegen.lmpc_daqp`)
+or, with ``--qp-solver osqp``, embedded OSQP (:mod:`~mpc_parafoil.codegen.lmpc`, the same API).
 """
 
 from __future__ import annotations
@@ -61,9 +61,9 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default solvers/generated/<controller>)")
     p.add_argument("--qp-solver", choices=("osqp", "daqp"), default=None,
-                   help="QP solver of the lmpc library: embedded OSQP (default) or DAQP "
-                        "(dense active set, docs/codegen.md); the nmpc library follows its "
-                        "settings' qp_solver")
+                   help="QP solver of the lmpc library: DAQP (default; dense active set, "
+                        "exact, docs/codegen.md) or embedded OSQP; the nmpc library follows "
+                        "its settings' qp_solver")
     p.add_argument("--build", action="store_true", help="compile with make (gcc -O2)")
     p.add_argument("--check", action="store_true",
                    help="build, run the seeded rows through C and Python, write check.json "
@@ -141,7 +141,7 @@ def _work(args: argparse.Namespace) -> dict[str, Any]:
     result: dict[str, Any] = {"controller": args.controller, "vehicle": vehicle,
                               "out": str(out), "command": _command_line(args, out)}
     if args.controller == "lmpc":
-        if qp_solver == "daqp":
+        if qp_solver in (None, "daqp"):  # chosen by measurement (docs/codegen.md)
             import mpc_parafoil.codegen.lmpc_daqp as gen
         else:
             import mpc_parafoil.codegen.lmpc as gen  # type: ignore[no-redef]
