@@ -24,6 +24,9 @@ KKT_TOL = 1e-6  # both residuals of every solve reported SOLVED
 RTI_TO_SQP_TOL = 1e-4  # first input of repeated RTI vs SQP
 SQP_TO_IPOPT_TOL = 1e-3  # first input, SQP vs IPOPT
 LMPC_TOL = 0.02  # first delta_a, NMPC vs linear MPC near trim (linearization + ZOH model gap)
+# the solver tests' weights: the test problems below were built on them (q_cross 0.05, q_alt
+# 0.3, the defaults before the turbulence retuning), where the first input is not saturated
+SOLVER_WEIGHTS = {"q_cross": 0.05, "q_alt": 0.3}
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +46,7 @@ def _problem(tp: TrimPoint, psi0: float = 0.1, rate: float = 0.02
 
 @pytest.fixture(scope="module")
 def sqp(rigid6: ParafoilModel) -> NonlinearMPC:
-    return NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp"))
+    return NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp", **SOLVER_WEIGHTS))
 
 
 def test_first_delta_a_matches_linear_mpc(rigid6: ParafoilModel, glide: TrimPoint) -> None:
@@ -75,7 +78,7 @@ def test_rti_converges_to_sqp(rigid6: ParafoilModel, glide: TrimPoint, sqp: Nonl
     sqp.reset()
     r_sqp = sqp.solve(x0, ref, hd, (1.0, 0.5, 0.0), (0.5, 0.0))
     assert r_sqp.status is SolveStatus.SOLVED
-    rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="rti"))
+    rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="rti", **SOLVER_WEIGHTS))
     xa, refa, hda = _problem(glide, 0.0, 0.0)
     first = rti.solve(xa, refa, hda, (0.0, 0.0, 0.0), (0.5, 0.0))
     assert first.info["cold_start"] and first.status is SolveStatus.SOLVED
@@ -112,7 +115,8 @@ def test_delta_s_is_weighted_about_ds_ref(rigid6: ParafoilModel, glide: TrimPoin
 
 def test_sqp_matches_ipopt_and_kkt(rigid6: ParafoilModel, glide: TrimPoint,
                                    sqp: NonlinearMPC) -> None:
-    ipopt = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="ipopt"))
+    ipopt = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="ipopt",
+                                              **SOLVER_WEIGHTS))
     x0, ref, hd = _problem(glide, 0.4, 0.05)
     x0[3] = 0.3  # 17 deg of roll against a 35 deg soft bound
     results = []

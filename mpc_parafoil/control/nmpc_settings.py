@@ -140,8 +140,8 @@ class NMPCSettings:
     integrator_steps: int = 1
     newton_iterations: int = 5
     q_along: float = 0.01
-    q_cross: float = 0.05
-    q_alt: float = 0.3
+    q_cross: float = 0.2
+    q_alt: float = 0.05
     q_heading: float = 1.0
     heading_error: Literal["course", "heading"] = "course"
     r_ds: float = 0.1
