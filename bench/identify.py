@@ -14,8 +14,14 @@ and hashed again, the compilation skipped). ``--wind segment`` (default) or ``co
 with the identified, the base and the true vehicle (position errors: what the turbulence alone
 leaves is the truth's).
 
+``--method filter-error`` fits by the innovations' likelihood of the extended Kalman filter
+(light turbulence in its gust model; ``--wind`` and ``--segment`` do not apply) instead of output
+error; ``whiteness`` is then each channel's ``1 + 2 sum rho_k`` (10 lags) of the normalized
+innovations, and the intervals are the plain ones (``std_corrected`` equals ``std``); its gust
+model takes the logs' turbulence settings (light, ``V`` = 7 m/s).
+
     python bench/identify.py [--seed N] [--duration S] [--wind segment|constant] [--no-compile]
-                             [--no-warm] [--cache DIR]
+                             [--no-warm] [--cache DIR] [--method output-error|filter-error]
 """
 
 from __future__ import annotations
@@ -90,6 +96,7 @@ def main() -> int:
                     "sensor seeds seed, seed + 1000, ...)")
     ap.add_argument("--segment", type=float, default=5.0, help="shooting segment length, s")
     ap.add_argument("--maneuver", default="doublets", choices=("doublets", "3211", "sweep"))
+    ap.add_argument("--method", default="output-error", choices=("output-error", "filter-error"))
     ap.add_argument("--no-compile", action="store_true")
     ap.add_argument("--no-warm", action="store_true", help="skip the second (warm-cache) run")
     ap.add_argument("--cache", default=None, help="compile cache folder (default: a fresh one)")
@@ -113,7 +120,8 @@ def main() -> int:
     print("simulating the log", file=sys.stderr)
     logs = _fit_logs(vehicle, args.seed, args.logs, args.duration, Maneuver(args.maneuver))
     settings = IdentifySettings(segment_s=args.segment, wind=args.wind,
-                                compile=not args.no_compile)
+                                compile=not args.no_compile, method=args.method,
+                                turbulence_airspeed=7.0)  # the V of the logs' turbulence
     print("identifying", file=sys.stderr)
     t0 = time.perf_counter()
     res = identify(logs, base, names, settings)
@@ -126,8 +134,10 @@ def main() -> int:
         wall_warm = time.perf_counter() - t0
     out = {
         "case": f"snowflake +-22..30 %, {args.logs} x {args.duration:g} s {args.maneuver} at "
-                f"100 Hz, default sensors, light turbulence, seed {args.seed}, wind model "
-                f"{args.wind}, segments {args.segment:g} s",
+                f"100 Hz, default sensors, light turbulence, seed {args.seed}, "
+                + (f"wind model {args.wind}, segments {args.segment:g} s"
+                   if args.method == "output-error" else "filter error"),
+        "method": args.method,
         "rows": sum(log.n for log in logs), "samples": res.samples, "wall_s": wall,
         "wall_s_warm": wall_warm, "iterations": res.iterations, "status": res.status,
         "compiled": res.trace["compiled"],
@@ -138,6 +148,7 @@ def main() -> int:
                       for e, t in zip(res.estimates, truth, strict=True)},
         "wind_estimate": res.wind[0].tolist(), "warnings": list(res.warnings),
         "condition_number": res.condition_number,
+        "whiteness": res.trace.get("whiteness"),
         "correlation": res.correlation.tolist(),
     }
     out.update(_validation(args.seed, vehicle, base, res))

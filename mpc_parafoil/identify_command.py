@@ -1,13 +1,15 @@
 """The ``mpc-parafoil identify`` subcommand: vehicle coefficients from flight logs.
 
 ``mpc-parafoil identify --log FILE [--log FILE ...] --vehicle NAME_OR_PATH --params P1,P2,...
-[--validate FILE ...] [--wind constant|segment|none] [--segment S] [--out vehicle.toml]
+[--validate FILE ...] [--method output-error|filter-error] [--wind constant|segment|none]
+[--segment S] [--turbulence light|moderate|severe] [--turbulence-airspeed V] [--out vehicle.toml]
 [--figures DIR] [--lateral] [--json]``; see ``docs/identification.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import shlex
@@ -47,6 +49,11 @@ def number(what: str, low: float = 0.0, inclusive: bool = False) -> Callable[[st
 WIND_CHOICES = ("constant", "segment", "none")
 """The choices of ``--wind``, named here so that building the parser imports no solver (they are
 :data:`mpc_parafoil.identification.identify.WIND_MODELS`; a test holds the two equal)."""
+METHOD_CHOICES = ("output-error", "filter-error")
+"""The choices of ``--method`` (:data:`mpc_parafoil.identification.identify.METHODS`)."""
+TURBULENCE_CHOICES = ("light", "moderate", "severe")
+"""The choices of ``--turbulence``
+(:data:`mpc_parafoil.identification.identify.TURBULENCE_LEVELS`)."""
 
 
 def add_parser(subparsers: Any) -> None:
@@ -74,6 +81,15 @@ def add_parser(subparsers: Any) -> None:
                         "actuator.time_constant")
     p.add_argument("--validate", action="append", default=[], type=Path, metavar="FILE",
                    help="log to re-simulate with the estimates (not fitted); repeatable")
+    p.add_argument("--method", choices=METHOD_CHOICES, default="output-error",
+                   help="output error by multiple shooting (default), or filter error: the "
+                        "innovations' likelihood of an extended Kalman filter with the "
+                        "turbulence as process noise (for logs flown in turbulence)")
+    p.add_argument("--turbulence", choices=TURBULENCE_CHOICES, default="light",
+                   help="MIL-F-8785C level of the filter-error gust model (default light)")
+    p.add_argument("--turbulence-airspeed", type=number("airspeed in m/s"), default=None,
+                   metavar="V", help="airspeed of the gust model's time constants L/V, m/s "
+                                     "(default: each log's first-row airspeed)")
     p.add_argument("--wind", choices=WIND_CHOICES, default="constant",
                    help="wind model: constant horizontal per log (default), constant 3-D per "
                         "segment (turbulent air), or none")
@@ -98,6 +114,8 @@ def _validation(result: Any, logs: list[Any], settings: Any) -> dict[str, Any]:
     from mpc_parafoil.identification.parametric import CHANNELS
 
     out: dict[str, Any] = {}
+    # a validation log's wind: an output-error fit of the wind alone (whatever the method)
+    settings = dataclasses.replace(settings, method="output-error")
     for log in logs:
         wind = identify([log], result.vehicle, (), settings).wind[0]
         y = resimulate(result.vehicle, log, wind)
@@ -110,6 +128,22 @@ def _validation(result: Any, logs: list[Any], settings: Any) -> dict[str, Any]:
                          for j, c in enumerate(CHANNELS) if np.isfinite(err[:, j]).any()},
                  "duration_s": float(log.t[-1] - log.t[0])}
         out[log.name] = {"entry": entry, "y": y}
+    return out
+
+
+def _fitted(result: Any, logs: list[Any]) -> list[Any]:
+    """Per fit log, the fitted outputs: the shooting segments' (output error) or the filter's
+    one-step predictions (filter error)."""
+    if result.method == "filter-error":
+        return list(result.trace["predicted"])
+    ev, problem = result.trace["evaluation"], result.trace["problem"]
+    out = []
+    for i, log in enumerate(logs):
+        y = np.full_like(log.y, np.nan)
+        for seg, ys in zip(problem.segments, ev.y, strict=True):
+            if seg.log == i:
+                y[seg.start + 1:seg.stop + 1] = ys
+        out.append(y)
     return out
 
 
@@ -128,7 +162,9 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
     logs = [read_log(p) for p in args.log]
     vlogs = [read_log(p) for p in args.validate]
     settings = IdentifySettings(segment_s=args.segment, wind=args.wind,
-                                max_iterations=args.max_iterations, compile=not args.no_compile)
+                                max_iterations=args.max_iterations, compile=not args.no_compile,
+                                method=args.method, turbulence=args.turbulence,
+                                turbulence_airspeed=args.turbulence_airspeed)
     result = identify(logs, vehicle, params, settings)
     summary = result.to_json()
     val = _validation(result, vlogs, settings)
@@ -146,15 +182,11 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
                                               command=command)))
     if args.figures is not None:
         args.figures.mkdir(parents=True, exist_ok=True)
-        ev, problem = result.trace["evaluation"], result.trace["problem"]
-        for i, log in enumerate(logs):
-            y = np.full_like(log.y, np.nan)
-            for seg, ys in zip(problem.segments, ev.y, strict=True):
-                if seg.log == i:
-                    y[seg.start + 1:seg.stop + 1] = ys
+        for i, (log, y) in enumerate(zip(logs, _fitted(result, logs), strict=True)):
+            how = (f"multiple shooting, {settings.wind} wind" if args.method == "output-error"
+                   else "filter error: one-step predictions")
             outputs.append(str(plot_fit(log, y, args.figures / f"fit_{i}.png",
-                                        f"fit: {log.name} (multiple shooting, {settings.wind} "
-                                        "wind)")))
+                                        f"fit: {log.name} ({how})")))
         for i, log in enumerate(vlogs):
             outputs.append(str(plot_fit(log, val[log.name]["y"],
                                         args.figures / f"validation_{i}.png",

@@ -27,10 +27,13 @@ from mpc_parafoil.identification.estimator import (
     gauss_newton_step,
     noise_levels,
 )
+from mpc_parafoil.identification.filter_error import FilterProblem, solve, whiteness
+from mpc_parafoil.identification.filter_model import BIAS, MEAN
 from mpc_parafoil.identification.logfile import FlightLogData
 from mpc_parafoil.identification.parametric import CHANNELS, ParametricModel
 from mpc_parafoil.identification.params import Parameter, resolve_parameters
 from mpc_parafoil.identification.shooting import SegmentRunner
+from mpc_parafoil.turbulence import LEVELS
 from mpc_parafoil.vehicle import Vehicle
 
 __all__ = ["IdentificationResult", "IdentifySettings", "ParameterEstimate", "identify",
@@ -42,6 +45,8 @@ POORLY_DETERMINED = 0.5
 #: Correlation magnitude above which a pair is reported as not separable.
 HIGH_CORRELATION = 0.95
 WIND_MODELS: tuple[str, ...] = ("constant", "segment", "none")
+METHODS: tuple[str, ...] = ("output-error", "filter-error")
+TURBULENCE_LEVELS: tuple[str, ...] = ("light", "moderate", "severe")
 
 
 @dataclass(frozen=True)
@@ -64,6 +69,16 @@ class IdentifySettings:
         Model formulation (``rigid6``).
     compile : bool
         Compile the segment Functions to native code (when a C compiler is present).
+    method : {"output-error", "filter-error"}
+        Output error by multiple shooting (:mod:`~.estimator`), or filter error: the
+        innovations' likelihood of an extended Kalman filter with the turbulence as process
+        noise (:mod:`~.filter_error`; ``segment_s`` and ``wind`` do not apply: the filter
+        estimates a constant horizontal mean wind and the gust).
+    turbulence : {"light", "moderate", "severe"}
+        MIL-F-8785C level of the filter's Dryden-like gust model (W20 = 15, 30, 45 kt).
+    turbulence_airspeed : float or None
+        Airspeed ``V`` of the gust model's time constants ``L / V``, m/s (> 0); ``None`` takes
+        each log's first-row airspeed.
     """
 
     segment_s: float = 5.0
@@ -72,6 +87,9 @@ class IdentifySettings:
     tolerance: float = 1e-2
     formulation: str = "rigid6"
     compile: bool = True
+    method: Literal["output-error", "filter-error"] = "output-error"
+    turbulence: Literal["light", "moderate", "severe"] = "light"
+    turbulence_airspeed: float | None = None
 
     def __post_init__(self) -> None:
         if not (is_finite(self.segment_s) and self.segment_s > 0.0):
@@ -86,6 +104,16 @@ class IdentifySettings:
         if not (is_finite(self.tolerance) and self.tolerance > 0.0):
             raise IdentificationError(f"tolerance: expected a positive number, got "
                                       f"{self.tolerance!r}")
+        if self.method not in METHODS:
+            raise IdentificationError(f"method: expected one of {', '.join(METHODS)}, got "
+                                      f"{self.method!r}")
+        if self.turbulence not in TURBULENCE_LEVELS:
+            raise IdentificationError(f"turbulence: expected one of "
+                                      f"{', '.join(TURBULENCE_LEVELS)}, got {self.turbulence!r}")
+        v = self.turbulence_airspeed
+        if v is not None and not (is_finite(v) and v > 0.0):
+            raise IdentificationError(f"turbulence_airspeed: expected a positive speed in m/s "
+                                      f"or None, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -156,6 +184,7 @@ class IdentificationResult:
     solve_time: float
     log_names: tuple[str, ...]
     trace: dict[str, Any] = field(default_factory=dict)
+    method: str = "output-error"
 
     @property
     def rms_all(self) -> dict[str, float]:
@@ -189,6 +218,9 @@ class IdentificationResult:
             "status": self.status,
             "warnings": list(self.warnings),
             "solve_time_s": self.solve_time,
+            "method": self.method,
+            **({"innovation_whiteness": self.trace["whiteness"]}
+               if "whiteness" in self.trace else {}),
         }
 
 
@@ -332,6 +364,8 @@ def identify(logs: Sequence[FlightLogData], vehicle: Vehicle, params: Sequence[s
     else:
         plist = resolve_parameters([str(p) for p in params], vehicle)
     model = ParametricModel(vehicle, plist, s.formulation)
+    if s.method == "filter-error":
+        return _identify_filter(logs, model, s, t0)
     runner = SegmentRunner(model, compile=s.compile)
     problem = Problem(logs, model, runner, s.segment_s, s.wind)
     st = problem.initial_state(model.theta0)
@@ -343,16 +377,11 @@ def identify(logs: Sequence[FlightLogData], vehicle: Vehicle, params: Sequence[s
     return result
 
 
-def _result(problem: Problem, st: GaussNewtonState, ev: Evaluation, iterations: int,
-            status: str, elapsed: float) -> IdentificationResult:
-    model = problem.model
+def _statistics(model: ParametricModel, theta: Array, cov: Array,
+                cov_c: Array) -> tuple[Array, Array, Array, float, list[str]]:
+    """Standard deviations (plain, corrected), correlations, the condition number and the
+    warnings of an estimate ``theta`` with covariances ``cov`` and ``cov_c``."""
     n = model.n_params
-    cov, factors = _covariance(problem, ev)
-    assert ev.G is not None
-    # the corrected covariance: each channel's rows weighted down by its factor
-    rows_ch = np.concatenate([np.nonzero(np.isfinite(r))[1] for r in ev.residual])
-    Gc = ev.G / np.sqrt(factors[rows_ch])[:, None]
-    cov_c = _inverse(Gc.T @ Gc)[:n, :n]
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     std_c = np.sqrt(np.maximum(np.diag(cov_c), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -367,15 +396,29 @@ def _result(problem: Problem, st: GaussNewtonState, ev: Evaluation, iterations: 
         cond = math.inf
     warnings = []
     for i, p in enumerate(model.params):
-        scale = max(abs(st.theta[i]), abs(model.theta0[i]), 1e-3)
+        scale = max(abs(theta[i]), abs(model.theta0[i]), 1e-3)
         if not std_c[i] <= POORLY_DETERMINED * scale:
             warnings.append(f"{p.name}: not excited by the logs (std {std_c[i]:.3g} {p.unit} "
-                            f"against a value of {st.theta[i]:.3g}); it stays near its initial "
+                            f"against a value of {theta[i]:.3g}); it stays near its initial "
                             f"value {model.theta0[i]:.4g}")
         for j in range(i):
             if abs(corr[i, j]) > HIGH_CORRELATION:
                 warnings.append(f"{model.params[j].name} and {p.name}: correlation "
                                 f"{corr[i, j]:+.3f}, the logs do not tell them apart")
+    return std, std_c, corr, cond, warnings
+
+
+def _result(problem: Problem, st: GaussNewtonState, ev: Evaluation, iterations: int,
+            status: str, elapsed: float) -> IdentificationResult:
+    model = problem.model
+    n = model.n_params
+    cov, factors = _covariance(problem, ev)
+    assert ev.G is not None
+    # the corrected covariance: each channel's rows weighted down by its factor
+    rows_ch = np.concatenate([np.nonzero(np.isfinite(r))[1] for r in ev.residual])
+    Gc = ev.G / np.sqrt(factors[rows_ch])[:, None]
+    cov_c = _inverse(Gc.T @ Gc)[:n, :n]
+    std, std_c, corr, cond, warnings = _statistics(model, st.theta, cov, cov_c)
     estimates = tuple(ParameterEstimate(p.name, float(st.theta[i]), float(std[i]),
                                         float(model.theta0[i]), p.unit, float(std_c[i]))
                       for i, p in enumerate(model.params))
@@ -394,6 +437,45 @@ def _result(problem: Problem, st: GaussNewtonState, ev: Evaluation, iterations: 
                "correlation_factors": dict(zip(CHANNELS, factors.tolist(), strict=True)),
                "states": st, "evaluation": ev, "problem": problem,
                "rms_all": _rms_all(ev)})
+
+
+def _identify_filter(logs: Sequence[FlightLogData], model: ParametricModel,
+                     s: IdentifySettings, t0: float) -> IdentificationResult:
+    """:func:`identify` by filter error (:mod:`~.filter_error`)."""
+    if model.n_params == 0:
+        raise IdentificationError("method filter-error: expected at least one parameter, got "
+                                  "none")
+    problem = FilterProblem.build(logs, model, LEVELS[s.turbulence], s.turbulence_airspeed,
+                                  s.compile)
+    sol = solve(problem, model.theta0, s.max_iterations, s.tolerance)
+    fp = sol.last
+    std, std_c, corr, cond, warnings = _statistics(model, sol.theta, sol.covariance,
+                                                   sol.covariance)
+    estimates = tuple(ParameterEstimate(p.name, float(sol.theta[i]), float(std[i]),
+                                        float(model.theta0[i]), p.unit, float(std_c[i]))
+                      for i, p in enumerate(model.params))
+    wind = np.array([[x[MEAN][0], x[MEAN][1], 0.0] for x in fp.final])
+    rms = {}
+    for log, e in zip(logs, fp.innovations, strict=True):
+        rms[log.name] = {c: float(np.sqrt(np.nanmean(e[:, j] ** 2)))
+                         for j, c in enumerate(CHANNELS) if np.isfinite(e[:, j]).any()}
+    e_all = np.vstack(fp.innovations)
+    rms_all = {c: float(np.sqrt(np.nanmean(e_all[:, j] ** 2)))
+               for j, c in enumerate(CHANNELS) if np.isfinite(e_all[:, j]).any()}
+    white = whiteness(fp.normalized)
+    return IdentificationResult(
+        estimates=estimates, params=model.params, covariance=sol.covariance, correlation=corr,
+        condition_number=cond, wind=wind, wind_segments=wind.copy(),
+        bias=np.array([x[BIAS] for x in fp.final]), sigma=np.sqrt(sol.R), rms=rms,
+        samples=fp.samples, iterations=sol.iterations, status=sol.status,
+        warnings=tuple(warnings), vehicle=model.vehicle_at(sol.theta),
+        solve_time=time.perf_counter() - t0, log_names=tuple(log.name for log in logs),
+        trace={"compiled": problem.rows.compiled_ok, "rms_all": rms_all,
+               "cost_history": sol.history, "predicted": fp.predicted,
+               "whiteness": {c: float(w) for c, w in zip(CHANNELS, white, strict=True)
+                             if np.isfinite(w)},
+               "normalized_innovations": fp.normalized, "solution": sol},
+        method="filter-error")
 
 
 def resimulate(vehicle: Vehicle, log: FlightLogData, wind: Array | None = None,

@@ -1,0 +1,146 @@
+"""Filter-error identification: the gust model, the filter's innovations, recovery, refusals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mpc_parafoil.errors import IdentificationError
+from mpc_parafoil.identification import (
+    IdentifySettings,
+    Maneuver,
+    identify,
+    maneuver_commands,
+    resolve_parameters,
+    simulate_log,
+)
+from mpc_parafoil.identification.filter_error import FilterProblem, filter_pass, whiteness
+from mpc_parafoil.identification.filter_model import gust_model
+from mpc_parafoil.identification.parametric import CHANNELS, ParametricModel
+from mpc_parafoil.identification.params import apply_parameters
+from mpc_parafoil.sensors import SensorSuite
+from mpc_parafoil.turbulence import LEVELS
+from mpc_parafoil.vehicle import Vehicle, load_vehicle
+from mpc_parafoil.wind import wind_from_spec
+
+NAMES = ["CD0", "CL_ds", "Cn_r", "Cn_da"]
+FACTORS = np.array([1.25, 0.78, 1.3, 0.75])  # as tests/test_identification.py
+FT = 0.3048
+
+
+@pytest.fixture(scope="module")
+def base() -> Vehicle:
+    return load_vehicle("snowflake")
+
+
+@pytest.fixture(scope="module")
+def truth(base: Vehicle) -> tuple[Vehicle, np.ndarray]:
+    ps = resolve_parameters(NAMES, base)
+    values = np.array([p.value(base) for p in ps]) * FACTORS
+    return apply_parameters(base, ps, values), values
+
+
+def _turbulent_log(vehicle: Vehicle, seed: int, duration: float, dt: float):
+    wind = wind_from_spec(speed=3.0, from_deg=250.0, turbulence="light", seed=seed, dt=dt,
+                          airspeed=7.0, duration=duration + 1.0, release_altitude=250.0,
+                          sink_rate=2.0)
+    log, _ = simulate_log(vehicle, lambda t: maneuver_commands(Maneuver("doublets"), t),
+                          duration, dt=dt, wind=wind, sensors=SensorSuite.default(seed),
+                          altitude=250.0)
+    return log
+
+
+def test_gust_model_is_the_mil_f_8785c_first_order_process() -> None:
+    """Decay exp(-V dt / L) and a stationary variance sigma^2, with sigma and L from the
+    MIL-F-8785C low-altitude formulas written out here (h in ft)."""
+    t = np.arange(0.0, 2.0, 0.01)
+    h = np.full(t.size, 200.0)
+    gm = gust_model(t, h, LEVELS["light"], 7.0)
+    hf = 200.0 / FT
+    d = 0.177 + 0.000823 * hf
+    sigma_w = 0.1 * 15.0 * 0.514444
+    sigma_u = sigma_w / d**0.4
+    L_u, L_w = hf / d**1.2 * FT, 200.0
+    np.testing.assert_allclose(gm.a[0], np.exp(-7.0 * 0.01 / np.array([L_u, L_u, L_w])),
+                               rtol=1e-9, err_msg="decay")
+    np.testing.assert_allclose(gm.sigma0, [sigma_u, sigma_u, sigma_w], rtol=1e-6,
+                               err_msg="intensities")
+    # a^2 sigma^2 + q = sigma^2: the gust keeps its variance
+    np.testing.assert_allclose(gm.a[5] ** 2 * gm.sigma0**2 + gm.q[5], gm.sigma0**2, rtol=1e-9)
+
+
+def test_innovations_at_the_truth_are_white_with_unit_variance(base, truth) -> None:
+    """The filter at the true coefficients, the sensors' noise and the log's own turbulence
+    settings: normalized innovations of unit variance (within 30 %, 50 % for the roll rate: the
+    first-order gust has less high-frequency content than the Dryden cross-wind filter) on the
+    attitude, rate and velocity channels, and lag correlations that sum to little on the
+    attitude and yaw rate (1 + 2 sum rho < 2.5; measured 0.6-1.1); the
+    output-error residuals of the same log are far from white (tests/test_identification.py
+    and docs/identification.md: autocorrelation factor 17-19 on theta)."""
+    log = _turbulent_log(truth[0], 2, 30.0, 0.02)
+    model = ParametricModel(base, resolve_parameters(NAMES, base))
+    pr = FilterProblem.build([log], model, LEVELS["light"], 7.0, compile=False)
+    sens = SensorSuite.default(0)
+    R = np.array([*sens.gps.config.sigma_position, *sens.gps.config.sigma_velocity,
+                  *sens.ahrs.config.sigma_attitude, *sens.ahrs.config.sigma_rates, 0.3]) ** 2
+    fp = filter_pass(pr, truth[1], R)
+    z = np.vstack(fp.normalized)
+    for c in ("vN", "vE", "phi", "theta", "psi", "p", "q", "r"):
+        j = CHANNELS.index(c)
+        var = float(np.nanmean(z[:, j] ** 2))
+        assert 0.7 < var < (1.5 if c == "p" else 1.3), (c, var)
+    white = whiteness(fp.normalized)
+    for c in ("phi", "theta", "psi", "r"):
+        assert white[CHANNELS.index(c)] < 2.5, (c, white[CHANNELS.index(c)])
+    # the base vehicle's innovations are larger: the likelihood tells the two apart
+    assert filter_pass(pr, model.theta0, R).nll > fp.nll + 100.0
+
+
+@pytest.mark.parametrize(("field", "value", "match"), [
+    ("method", "least-squares", "method: expected one of output-error, filter-error"),
+    ("turbulence", "extreme", "turbulence: expected one of light, moderate, severe"),
+    ("turbulence_airspeed", -1.0, "turbulence_airspeed: expected a positive speed"),
+    ("turbulence_airspeed", math.nan, "turbulence_airspeed: expected a positive speed"),
+], ids=["method", "level", "negative-airspeed", "nan-airspeed"])
+def test_bad_settings_refused(field: str, value: object, match: str) -> None:
+    with pytest.raises(IdentificationError, match=match):
+        IdentifySettings(**{field: value})  # type: ignore[arg-type]
+
+
+def test_cli_refuses_a_bad_method_in_one_line(tmp_path, capsys) -> None:
+    from mpc_parafoil.cli import main
+
+    log = tmp_path / "x.csv"
+    log.write_text("t,pN\n0,0\n", encoding="utf-8")
+    assert main(["identify", "--log", str(log), "--params", "CD0", "--method", "magic"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mpc-parafoil: error:") and "magic" in err
+    assert err.count("\n") == 1
+
+
+def test_cli_choices_are_the_library_s() -> None:
+    from mpc_parafoil.identification.identify import METHODS, TURBULENCE_LEVELS
+    from mpc_parafoil.identify_command import METHOD_CHOICES, TURBULENCE_CHOICES
+
+    assert METHODS == METHOD_CHOICES and TURBULENCE_LEVELS == TURBULENCE_CHOICES
+
+
+def test_filter_error_recovers_the_yaw_pair_and_keeps_the_json_schema(base, truth) -> None:
+    """30 s of doublets at 50 Hz in light turbulence, default sensors: the filter-error
+    estimates of Cn_r and Cn_da within 10 % and every estimate inside 3 of its standard
+    deviations; the JSON object has the output-error keys and the method."""
+    log = _turbulent_log(truth[0], 3, 30.0, 0.02)
+    res = identify([log], base, NAMES, IdentifySettings(method="filter-error",
+                                                        turbulence_airspeed=7.0))
+    assert res.status == "converged"
+    for e, want in zip(res.estimates, truth[1], strict=True):
+        assert abs(e.value - want) <= 3.0 * e.std, (e.name, e.value, want, e.std)
+        if e.name in ("Cn_r", "Cn_da"):
+            assert abs(e.value - want) <= 0.10 * abs(want), (e.name, e.value, want)
+    doc = res.to_json()
+    assert set(doc) >= {"estimates", "wind", "correlation", "fit", "iterations", "status",
+                        "condition_number", "warnings", "solve_time_s"}
+    assert doc["method"] == "filter-error" and len(doc["wind"]) == 3
+    assert set(doc["innovation_whiteness"]) >= {"pN", "theta", "r"}
