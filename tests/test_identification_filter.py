@@ -127,20 +127,41 @@ def test_cli_choices_are_the_library_s() -> None:
     assert METHODS == METHOD_CHOICES and TURBULENCE_LEVELS == TURBULENCE_CHOICES
 
 
-def test_filter_error_recovers_the_yaw_pair_and_keeps_the_json_schema(base, truth) -> None:
-    """30 s of doublets at 50 Hz in light turbulence, default sensors: the filter-error
-    estimates of Cn_r and Cn_da within 10 % and every estimate inside 3 of its standard
-    deviations; the JSON object has the output-error keys and the method."""
-    log = _turbulent_log(truth[0], 3, 30.0, 0.02)
+def test_filter_error_in_still_air_keeps_the_json_schema(base) -> None:
+    """Still air, default sensors, 12 s of doublets, one coefficient (Cn_da, 25 % off): the
+    filter error recovers it within 3 % and 3 standard deviations (the gust states then only
+    widen the filter's covariance); the JSON object keeps every output-error key."""
+    ps = resolve_parameters(["Cn_da"], base)
+    want = 0.75 * base.aero.Cn_da
+    plant = apply_parameters(base, ps, [want])
+    log, _ = simulate_log(plant, lambda t: maneuver_commands(Maneuver("doublets", pulse_s=1.5),
+                                                            t), 12.0, dt=0.02,
+                          wind=np.array([1.5, -1.0, 0.0]), sensors=SensorSuite.default(4))
+    res = identify([log], base, ["Cn_da"], IdentifySettings(method="filter-error",
+                                                            compile=False))
+    e = res.estimate("Cn_da")
+    assert res.status == "converged"
+    assert abs(e.value - want) <= min(0.03 * abs(want), 3.0 * e.std), (e.value, want, e.std)
+    doc = res.to_json()
+    assert set(doc) >= {"estimates", "wind", "wind_per_log", "gyro_bias_per_log", "correlation",
+                        "condition_number", "fit", "iterations", "status", "warnings",
+                        "solve_time_s"}
+    assert set(doc["estimates"]["Cn_da"]) >= {"value", "std", "initial", "std_corrected"}
+    assert doc["method"] == "filter-error" and len(doc["wind"]) == 3
+    assert set(doc["innovation_whiteness"]) >= {"pN", "theta", "r"}
+
+
+@pytest.mark.slow
+def test_filter_error_recovers_a_turbulent_log_output_error_misses(base, truth) -> None:
+    """60 s of doublets at 50 Hz in light Dryden turbulence (seed 6), default sensors: output
+    error (wind="segment") puts CD0 at +49.6 % and 3.7 corrected standard deviations off
+    (measured, docs/identification.md); filter error has every coefficient within 10 % of the
+    truth and inside 3 standard deviations (measured -5.8, +4.4, -0.2, -1.0 %, all within one
+    standard deviation)."""
+    log = _turbulent_log(truth[0], 6, 60.0, 0.02)
     res = identify([log], base, NAMES, IdentifySettings(method="filter-error",
                                                         turbulence_airspeed=7.0))
     assert res.status == "converged"
     for e, want in zip(res.estimates, truth[1], strict=True):
+        assert abs(e.value - want) <= 0.10 * abs(want), (e.name, e.value, want)
         assert abs(e.value - want) <= 3.0 * e.std, (e.name, e.value, want, e.std)
-        if e.name in ("Cn_r", "Cn_da"):
-            assert abs(e.value - want) <= 0.10 * abs(want), (e.name, e.value, want)
-    doc = res.to_json()
-    assert set(doc) >= {"estimates", "wind", "correlation", "fit", "iterations", "status",
-                        "condition_number", "warnings", "solve_time_s"}
-    assert doc["method"] == "filter-error" and len(doc["wind"]) == 3
-    assert set(doc["innovation_whiteness"]) >= {"pN", "theta", "r"}

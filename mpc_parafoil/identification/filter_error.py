@@ -11,15 +11,19 @@ negative log-likelihood
 
 .. math:: J(\\theta) = \\tfrac12 \\sum_k e_k^T S_k^{-1} e_k + \\log \\det S_k .
 
-Each Gauss-Newton step freezes the gains ``K_k`` and the covariances ``S_k`` of the filter at the
-current point and propagates the exact sensitivities of the predicted state through the filter
-(``dx^-_{k+1} = A_k dx^+_k + B_k``, ``de_k = -H_k dx^-_k``, ``dx^+_k = dx^-_k + K_k de_k``; ``A``,
-``B``, ``H`` the CasADi Jacobians of the model); the step is the weighted least-squares step
-on the whitened innovations ``S_k^{-1/2} e_k``, globalized by Levenberg-Marquardt damping and a
-backtracking line search on ``J`` (one filter pass each). The measurement noise ``R`` (diagonal)
-is re-estimated between steps from the filtered residuals (``R_c = mean((y - h(x^+))_c^2 +
-(H P^+ H^T)_cc)``: the relaxation form of the method). The parameter covariance is the inverse
-of the innovations' information matrix ``sum_k de_k^T S_k^{-1} de_k`` at the solution.
+Each Gauss-Newton step takes the Jacobians of the whitened innovations ``S_k^{-1/2} e_k`` and
+of ``S_k`` to the parameters by forward differences of whole filter passes (so through the gains
+and covariances as well; the model's Jacobians ``A_k = d x_{k+1} / d x_k`` and ``H_k`` inside the
+filter are CasADi's, exact), the gradient of ``J`` from the same passes, and the Fisher
+information ``sum_k de_k^T S_k^-1 de_k + 1/2 tr(S_k^-1 dS_k S_k^-1 dS_k)`` as its Hessian;
+Levenberg-Marquardt damping and a backtracking line search on ``J`` globalize it. The
+measurement noise ``R`` (diagonal) is re-estimated between steps from the filtered residuals
+(``R_c = mean((y - h(x^+))_c^2 + (H P^+ H^T)_cc)``: the relaxation form of the method). The
+parameter covariance is the inverse of that information matrix at the solution.
+
+The innovations of each log's first ``burn_in`` seconds (10 s, at most a fifth of the log) are
+left out of ``J``: the filter starts with the wind unknown (its prior is wide), and its
+linearized start-up transient moved ``CD0`` by up to 20 % (docs/identification.md).
 
 Missing samples are simply not used: a row updates the filter with the channels it has (heading
 innovations wrapped to [-pi, pi)). The mean wind and the gyro bias are states of the filter
@@ -57,7 +61,7 @@ _DEG = math.pi / 180.0
 #: 1-sigma of the start state: position (m), attitude (rad), body velocity (m/s), rates (rad/s)
 _P0_SIGMA = np.array([2.0, 2.0, 3.0, 2 * _DEG, 2 * _DEG, 5 * _DEG, 0.5, 0.5, 0.5,
                       1 * _DEG, 1 * _DEG, 1 * _DEG, 1e-4, 1e-4])
-_MEAN_SIGMA0 = 2.0  # m/s, the mean wind's prior about the ground-velocity-circle guess
+_MEAN_SIGMA0 = 10.0  # m/s, the mean wind's prior about the ground-velocity-circle guess (wide)
 _BIAS_SIGMA0 = 0.2 * _DEG  # rad/s, the AHRS default's initial gyro bias
 #: process noise on the rigid-body states per second (a floor that keeps P positive definite)
 _Q_FLOOR = 1e-8
@@ -74,10 +78,15 @@ class FilterProblem:
     gusts: list[GustModel]
     x0: list[Array]
     P0: list[Array]
+    n_gust: int = 0  # 2: the gust intensities' log-scales (horizontal, vertical) are estimated
+    #: s from each log's start (at most a fifth of the log) whose innovations the likelihood
+    #: leaves out: the filter's start-up transient, while the wind is still unknown
+    burn_in: float = 10.0
 
     @classmethod
     def build(cls, logs: Sequence[FlightLogData], model: ParametricModel, w20: float,
-              airspeed: float | None, compile: bool) -> FilterProblem:
+              airspeed: float | None, compile: bool,
+              estimate_turbulence: bool = False) -> FilterProblem:
         """Start states from each log's first row; gusts at the logged altitude; ``airspeed``
         ``None`` takes the first row's airspeed (about the ground-velocity circle's wind)."""
         rows = RowFunctions(model, compile)
@@ -98,7 +107,14 @@ class FilterProblem:
             gusts.append(gm)
             x0s.append(x0)
             P0s.append(P0)
-        return cls(list(logs), model, rows, gusts, x0s, P0s)
+        return cls(list(logs), model, rows, gusts, x0s, P0s, 2 if estimate_turbulence else 0)
+
+    def split(self, phi: Array) -> tuple[Array, Array]:
+        """The parameters and the gust variance factors ``(k_h^2, k_h^2, k_v^2)`` of the
+        unknowns ``phi = [theta | log k_h, log k_v]``."""
+        n = self.model.n_params
+        k = np.exp(2.0 * phi[n:n + 2]) if self.n_gust else np.ones(2)
+        return phi[:n], np.array([k[0], k[0], k[1]])
 
 
 @dataclass
@@ -118,6 +134,7 @@ class FilterPass:
     samples: int = 0
     e: list[Array] = field(default_factory=list)
     Linv: list[Array] = field(default_factory=list)
+    S: list[Array] = field(default_factory=list)
     psi_at: list[int] = field(default_factory=list)
     innovations: list[Array] = field(default_factory=list)
     normalized: list[Array] = field(default_factory=list)
@@ -151,8 +168,9 @@ def _update(P: Array, H: Array, R: Array) -> tuple[Array, Array, Array, Array]:
 
 
 def _measure(fp: FilterPass, x: Array, P: Array, y_row: Array, ok: Array, R: Array,
-             rows: RowFunctions) -> tuple[Array, Array, Array] | None:
-    """The update at one measured row: the filtered state and covariance, the prediction."""
+             rows: RowFunctions, count: bool) -> tuple[Array, Array, Array] | None:
+    """The update at one measured row: the filtered state and covariance, the prediction;
+    ``count`` adds the innovations to ``fp``."""
     y, H = rows.measure_np(x)
     Hm, Rm = H[ok], R[ok]
     e = y_row[ok] - y[ok]
@@ -163,20 +181,23 @@ def _measure(fp: FilterPass, x: Array, P: Array, y_row: Array, ok: Array, R: Arr
         K, Linv, Pp, S = _update(P, Hm, Rm)
     except np.linalg.LinAlgError:
         return None
+    Ke = K @ e
+    if not count:
+        return x + Ke, Pp, np.concatenate([np.full(e.size, np.nan), y])
     ew = Linv @ e
     fp.nll += 0.5 * float(ew @ ew) - float(np.sum(np.log(np.diag(Linv))))
     fp.samples += int(ok.sum())
     fp.e.append(e)
     fp.Linv.append(Linv)
+    fp.S.append(S)
     fp.psi_at.append(j)
-    Ke = K @ e
     post = e - Hm @ Ke  # the measurement-noise update: filtered residual, output variance
     fp.r_sum[ok] += post**2 + np.einsum("ij,jk,ik->i", Hm, Pp, Hm)
     fp.r_count[ok] += 1.0
     return x + Ke, Pp, np.concatenate([e / np.sqrt(np.diag(S)), y])
 
 
-def _run_log(fp: FilterPass, pr: FilterProblem, i: int, theta: Array, R: Array) -> None:
+def _run_log(fp: FilterPass, pr: FilterProblem, i: int, phi: Array, R: Array) -> None:
     """The filter over log ``i``; adds to ``fp`` (see :class:`FilterPass`).
 
     Between two measured rows the state is stepped row by row; the covariance is propagated
@@ -184,7 +205,10 @@ def _run_log(fp: FilterPass, pr: FilterProblem, i: int, theta: Array, R: Array) 
     far faster than the vehicle's modes) and the gust variance of all of them.
     """
     log, gm, rows = pr.logs[i], pr.gusts[i], pr.rows
+    theta, kk = pr.split(phi)
+    t_count = log.t[0] + min(pr.burn_in, 0.2 * (log.t[-1] - log.t[0]))
     x, P = pr.x0[i].copy(), pr.P0[i].copy()
+    P[GUST, GUST] *= np.sqrt(np.outer(kk, kk))
     dt = np.diff(log.t)
     cmds = np.ascontiguousarray(log.commands, dtype=float)
     theta = np.ascontiguousarray(theta, dtype=float)
@@ -200,7 +224,7 @@ def _run_log(fp: FilterPass, pr: FilterProblem, i: int, theta: Array, R: Array) 
             A1 = rows.jac_np(x, cmds[k], float(dt[k]), theta, gm.a[k])
         x = rows.step_np(x, cmds[k], float(dt[k]), theta, gm.a[k])
         q[:12] += _Q_FLOOR * dt[k]
-        q[GUST] += gm.q[k]
+        q[GUST] += gm.q[k] * kk
         m += 1
         if not any_row[k + 1] and k + 2 < log.n:
             continue
@@ -211,7 +235,7 @@ def _run_log(fp: FilterPass, pr: FilterProblem, i: int, theta: Array, R: Array) 
         if not any_row[k + 1]:
             continue
         ok = has[k + 1]
-        out = _measure(fp, x, P, log.y[k + 1], ok, R, rows)
+        out = _measure(fp, x, P, log.y[k + 1], ok, R, rows, log.t[k + 1] >= t_count)
         if out is None or not np.isfinite(fp.nll):
             fp.nll = math.inf
             return
@@ -219,29 +243,38 @@ def _run_log(fp: FilterPass, pr: FilterProblem, i: int, theta: Array, R: Array) 
         nm = int(ok.sum())
         norm[k + 1, ok] = extra[:nm]
         pred[k + 1] = extra[nm:]
-        innov[k + 1, ok] = fp.e[-1]
+        if np.isfinite(extra[0]):
+            innov[k + 1, ok] = fp.e[-1]
     fp.innovations.append(innov)
     fp.normalized.append(norm)
     fp.predicted.append(pred)
     fp.final.append(x)
 
 
-def filter_pass(pr: FilterProblem, theta: Array, R: Array) -> FilterPass:
-    """Run the filter over every log at ``theta`` with measurement variances ``R`` (13,)."""
+def filter_pass(pr: FilterProblem, phi: Array, R: Array) -> FilterPass:
+    """Run the filter over every log at ``phi`` (the parameters, then the gust log-scales when
+    they are estimated) with measurement variances ``R`` (13,)."""
     fp = FilterPass(nll=0.0)
     for i in range(len(pr.logs)):
-        _run_log(fp, pr, i, theta, R)
+        _run_log(fp, pr, i, phi, R)
         if not np.isfinite(fp.nll):
             break
     return fp
 
 
 def innovation_jacobian(pr: FilterProblem, theta: Array, R: Array, fp: FilterPass,
-                        scale: Array) -> tuple[Array, Array]:
-    """``d (Linv e) / d theta`` of the whitened innovations (``Linv`` frozen at ``fp``) and the
-    gradient ``dJ / d theta`` (``log det S`` included): forward differences of whole filter
-    passes (gains and covariances included), steps ``1e-4 scale``."""
-    cols, grad = [], np.zeros(len(theta))
+                        scale: Array) -> tuple[Array, Array, Array, Array]:
+    """Forward differences of whole filter passes (gains and covariances included), steps
+    ``1e-4 scale``: the gradient ``dJ / d phi`` (``log det S`` included) and the Fisher
+    information of the innovations,
+
+    ``F_ij = sum_k de_k/dphi_i^T S_k^-1 de_k/dphi_j + 1/2 tr(S_k^-1 dS_k/dphi_i S_k^-1
+    dS_k/dphi_j)``,
+
+    returned as its two parts ``G^T G`` (``G`` the whitened innovations' Jacobian) and the
+    trace term, and the gradient ``G^T Linv e`` of the weighted sum of squares with ``S``
+    frozen."""
+    cols, grad, dS = [], np.zeros(len(theta)), []
     for i in range(len(theta)):
         h = 1e-4 * scale[i]
         th = theta.copy()
@@ -258,8 +291,11 @@ def innovation_jacobian(pr: FilterProblem, theta: Array, R: Array, fp: FilterPas
                 d[j] = (d[j] + math.pi) % (2.0 * math.pi) - math.pi
             col.append(L @ d)
         cols.append(np.concatenate(col) / h)
+        dS.append(np.concatenate([(L @ (S1 - S0) @ L.T).ravel() for L, S0, S1
+                                  in zip(fp.Linv, fp.S, tp.S, strict=True)]) / h)
         grad[i] = (tp.nll - fp.nll) / h
-    return np.column_stack(cols), grad
+    G, M = np.column_stack(cols), np.column_stack(dS)
+    return G.T @ G, 0.5 * (M.T @ M), grad, G.T @ fp.whitened()
 
 
 @dataclass
@@ -274,10 +310,13 @@ class FilterSolution:
     status: str
     history: list[float]
     path: list[Array]
+    gust_scale: Array  # the estimated intensity factors (k_h, k_v); empty when not estimated
+    gust_covariance: Array  # of (log k_h, log k_v)
 
 
 def _clip(model: ParametricModel, theta: Array) -> Array:
     out = theta.copy()
+    out[model.n_params:] = np.clip(out[model.n_params:], -2.5, 2.5)  # gust log-scales
     for i, p in enumerate(model.params):
         lo = p.lower if np.isfinite(p.lower) else -np.inf
         if p.name == "mass.mass":
@@ -293,31 +332,44 @@ def _lm_step(gram: Array, grad: Array, mu: float) -> Array:
     return -np.linalg.lstsq(Hs, grad / d, rcond=None)[0] / d
 
 
-def solve(pr: FilterProblem, theta0: Array, max_iterations: int,
-          tolerance: float) -> FilterSolution:
-    """Gauss-Newton on the innovations' negative log-likelihood (see the module)."""
+def _frozen_cost(ref: FilterPass, tp: FilterPass) -> float:
+    """Half the sum of squares of ``tp``'s innovations weighted by ``ref``'s ``S^-1``."""
+    if not np.isfinite(tp.nll) or len(tp.e) != len(ref.e):
+        return math.inf
+    return 0.5 * sum(float(np.sum((L @ e) ** 2)) for L, e in zip(ref.Linv, tp.e, strict=True))
+
+
+def solve(pr: FilterProblem, theta0: Array, max_iterations: int, tolerance: float,
+          cost: str = "likelihood") -> FilterSolution:
+    """Gauss-Newton on the innovations (see the module): ``cost="relaxation"`` steps on the
+    weighted sum of squares with the innovation covariances frozen at the current point,
+    ``"likelihood"`` on the negative log-likelihood ``J`` itself (``log det S`` included)."""
+    like = cost == "likelihood"
     floor = (1e-3 * DEFAULT_SIGMA) ** 2
-    theta, scale = theta0.copy(), np.maximum(np.abs(theta0), 1e-2)
+    theta = np.concatenate([theta0, np.zeros(pr.n_gust)])
+    scale = np.concatenate([np.maximum(np.abs(theta0), 1e-2), np.ones(pr.n_gust)])
     R = filter_pass(pr, theta, DEFAULT_SIGMA**2).noise_update(floor)
     fp = filter_pass(pr, theta, R)
     history, path = [fp.nll], [theta.copy()]
-    G, grad = innovation_jacobian(pr, theta, R, fp, scale)
+    gram, trace, grad, gw = innovation_jacobian(pr, theta, R, fp, scale)
     mu, status, it = 1e-4, "max_iterations", 0
     for it in range(1, max_iterations + 1):  # noqa: B007
-        gram = G.T @ G
-        step = _lm_step(gram, grad, mu)
-        std = np.sqrt(np.abs(np.diag(np.linalg.pinv(gram))))
+        fisher = gram + trace if like else gram  # the Gauss-Newton Hessian of the cost
+        grad = grad if like else gw
+        f0 = fp.nll if like else 0.5 * float(np.sum(fp.whitened() ** 2))
+        step = _lm_step(fisher, grad, mu)
+        std = np.sqrt(np.abs(np.diag(np.linalg.pinv(fisher))))
         alpha, trial = 1.0, None
         for _ in range(6):
             cand = _clip(pr.model, theta + alpha * step)
             tp = filter_pass(pr, cand, R)
-            if np.isfinite(tp.nll) and tp.nll < fp.nll:
+            if (tp.nll if like else _frozen_cost(fp, tp)) < f0:
                 trial = (cand, tp)
                 break
             alpha *= 0.5
         # the decrease the quadratic model promises (the Newton decrement): below 0.01 of a
         # log-likelihood unit nothing is left to gain
-        promise = -float(grad @ step) - 0.5 * float(step @ gram @ step)
+        promise = -float(grad @ step) - 0.5 * float(step @ fisher @ step)
         if trial is None:
             if promise < _FLAT or np.all(np.abs(step) <= tolerance * np.maximum(std, 1e-300)):
                 status = "converged"
@@ -337,12 +389,15 @@ def solve(pr: FilterProblem, theta0: Array, max_iterations: int,
             fp = filter_pass(pr, theta, R)
         history.append(fp.nll)
         path.append(theta.copy())
-        G, grad = innovation_jacobian(pr, theta, R, fp, scale)
+        gram, trace, grad, gw = innovation_jacobian(pr, theta, R, fp, scale)
         if (small or promise < _FLAT) and settled:
             status = "converged"
             break
-    return FilterSolution(theta=theta, covariance=_inverse(G.T @ G), R=R, last=fp,
-                          iterations=it, status=status, history=history, path=path)
+    n = pr.model.n_params
+    cov = _inverse(gram + trace)
+    return FilterSolution(theta=theta[:n], covariance=cov[:n, :n], R=R, last=fp,
+                          iterations=it, status=status, history=history, path=path,
+                          gust_scale=np.exp(theta[n:]), gust_covariance=cov[n:, n:])
 
 
 def _inverse(H: Array) -> Array:

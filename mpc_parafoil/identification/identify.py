@@ -79,6 +79,9 @@ class IdentifySettings:
     turbulence_airspeed : float or None
         Airspeed ``V`` of the gust model's time constants ``L / V``, m/s (> 0); ``None`` takes
         each log's first-row airspeed.
+    estimate_turbulence : bool
+        Filter error: also estimate factors on the horizontal and vertical gust intensities
+        (by the same likelihood); otherwise they are the ``turbulence`` level's.
     """
 
     segment_s: float = 5.0
@@ -90,6 +93,7 @@ class IdentifySettings:
     method: Literal["output-error", "filter-error"] = "output-error"
     turbulence: Literal["light", "moderate", "severe"] = "light"
     turbulence_airspeed: float | None = None
+    estimate_turbulence: bool = False
 
     def __post_init__(self) -> None:
         if not (is_finite(self.segment_s) and self.segment_s > 0.0):
@@ -219,7 +223,8 @@ class IdentificationResult:
             "warnings": list(self.warnings),
             "solve_time_s": self.solve_time,
             "method": self.method,
-            **({"innovation_whiteness": self.trace["whiteness"]}
+            **({"innovation_whiteness": self.trace["whiteness"],
+                "turbulence_scale": self.trace["turbulence_scale"]}
                if "whiteness" in self.trace else {}),
         }
 
@@ -446,7 +451,7 @@ def _identify_filter(logs: Sequence[FlightLogData], model: ParametricModel,
         raise IdentificationError("method filter-error: expected at least one parameter, got "
                                   "none")
     problem = FilterProblem.build(logs, model, LEVELS[s.turbulence], s.turbulence_airspeed,
-                                  s.compile)
+                                  s.compile, s.estimate_turbulence)
     sol = solve(problem, model.theta0, s.max_iterations, s.tolerance)
     fp = sol.last
     std, std_c, corr, cond, warnings = _statistics(model, sol.theta, sol.covariance,
@@ -474,7 +479,8 @@ def _identify_filter(logs: Sequence[FlightLogData], model: ParametricModel,
                "cost_history": sol.history, "predicted": fp.predicted,
                "whiteness": {c: float(w) for c, w in zip(CHANNELS, white, strict=True)
                              if np.isfinite(w)},
-               "normalized_innovations": fp.normalized, "solution": sol},
+               "normalized_innovations": fp.normalized, "solution": sol,
+               "turbulence_scale": sol.gust_scale.tolist()},
         method="filter-error")
 
 
