@@ -89,7 +89,7 @@ def add_parser(subparsers: Any) -> None:
                    help="MIL-F-8785C level of the filter-error gust model (default light)")
     p.add_argument("--turbulence-airspeed", type=number("airspeed in m/s"), default=None,
                    metavar="V", help="airspeed of the gust model's time constants L/V, m/s "
-                                     "(default: each log's first-row airspeed)")
+                                     "(default: each log's first-row ground speed)")
     p.add_argument("--wind", choices=WIND_CHOICES, default="constant",
                    help="wind model: constant horizontal per log (default), constant 3-D per "
                         "segment (turbulent air), or none")

@@ -56,6 +56,7 @@ __all__ = ["FilterPass", "FilterProblem", "FilterSolution", "filter_pass", "inno
            "solve", "whiteness"]
 
 Array = npt.NDArray[np.float64]
+Mask = npt.NDArray[np.bool_]
 _PSI = CHANNELS.index("psi")
 _DEG = math.pi / 180.0
 #: 1-sigma of the start state: position (m), attitude (rad), body velocity (m/s), rates (rad/s)
@@ -88,7 +89,7 @@ class FilterProblem:
               airspeed: float | None, compile: bool,
               estimate_turbulence: bool = False) -> FilterProblem:
         """Start states from each log's first row; gusts at the logged altitude; ``airspeed``
-        ``None`` takes the first row's airspeed (about the ground-velocity circle's wind)."""
+        ``None`` takes the first row's ground speed."""
         rows = RowFunctions(model, compile)
         gusts, x0s, P0s = [], [], []
         for log in logs:
@@ -167,7 +168,7 @@ def _update(P: Array, H: Array, R: Array) -> tuple[Array, Array, Array, Array]:
     return K, Linv, Pp, S
 
 
-def _measure(fp: FilterPass, x: Array, P: Array, y_row: Array, ok: Array, R: Array,
+def _measure(fp: FilterPass, x: Array, P: Array, y_row: Array, ok: Mask, R: Array,
              rows: RowFunctions, count: bool) -> tuple[Array, Array, Array] | None:
     """The update at one measured row: the filtered state and covariance, the prediction;
     ``count`` adds the innovations to ``fp``."""
@@ -212,8 +213,8 @@ def _run_log(fp: FilterPass, pr: FilterProblem, i: int, phi: Array, R: Array) ->
     dt = np.diff(log.t)
     cmds = np.ascontiguousarray(log.commands, dtype=float)
     theta = np.ascontiguousarray(theta, dtype=float)
-    has = np.isfinite(log.y)
-    any_row = has.any(axis=1)
+    has: Mask = np.isfinite(log.y)
+    any_row: Mask = np.asarray(has.any(axis=1))
     q = np.zeros(NA)
     innov = np.full_like(log.y, np.nan)
     norm = np.full_like(log.y, np.nan)

@@ -78,7 +78,7 @@ class IdentifySettings:
         MIL-F-8785C level of the filter's Dryden-like gust model (W20 = 15, 30, 45 kt).
     turbulence_airspeed : float or None
         Airspeed ``V`` of the gust model's time constants ``L / V``, m/s (> 0); ``None`` takes
-        each log's first-row airspeed.
+        each log's first-row ground speed.
     estimate_turbulence : bool
         Filter error: also estimate factors on the horizontal and vertical gust intensities
         (by the same likelihood); otherwise they are the ``turbulence`` level's.
