@@ -134,8 +134,16 @@ def _validation(result: Any, logs: list[Any], settings: Any) -> dict[str, Any]:
 def _fitted(result: Any, logs: list[Any]) -> list[Any]:
     """Per fit log, the fitted outputs: the shooting segments' (output error) or the filter's
     one-step predictions (filter error)."""
-    if result.method == "filter-error":
-        return list(result.trace["predicted"])
+    if result.method == "filter-error":  # predicted at the measured rows: joined for the plot
+        out = []
+        for log, y in zip(logs, result.trace["predicted"], strict=True):
+            y = y.copy()
+            for j in range(y.shape[1]):
+                ok = np.isfinite(y[:, j])
+                if ok.sum() >= 2:
+                    y[:, j] = np.interp(log.t, log.t[ok], y[ok, j])
+            out.append(y)
+        return out
     ev, problem = result.trace["evaluation"], result.trace["problem"]
     out = []
     for i, log in enumerate(logs):
