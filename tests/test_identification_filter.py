@@ -52,23 +52,36 @@ def _turbulent_log(vehicle: Vehicle, seed: int, duration: float, dt: float):
     return log
 
 
-def test_gust_model_is_the_mil_f_8785c_first_order_process() -> None:
-    """Decay exp(-V dt / L) and a stationary variance sigma^2, with sigma and L from the
-    MIL-F-8785C low-altitude formulas written out here (h in ft)."""
-    t = np.arange(0.0, 2.0, 0.01)
-    h = np.full(t.size, 200.0)
-    gm = gust_model(t, h, LEVELS["light"], 7.0)
+def test_gust_model_is_the_mil_f_8785c_dryden_turbulence() -> None:
+    """Horizontal: decay exp(-V dt / L_u) and a stationary variance sigma_u^2; vertical: the
+    autocorrelation of the two-state filter is the Dryden one, sigma_w^2 (1 - tau / (2 T))
+    exp(-tau / T), T = L_w / V; sigma and L from the MIL-F-8785C low-altitude formulas written
+    out here (h in ft)."""
+    dt, V = 0.01, 7.0
+    t = np.arange(0.0, 120.0, dt)
+    gm = gust_model(t, np.full(t.size, 200.0), LEVELS["light"], V)
     hf = 200.0 / FT
     d = 0.177 + 0.000823 * hf
     sigma_w = 0.1 * 15.0 * 0.514444
     sigma_u = sigma_w / d**0.4
     L_u, L_w = hf / d**1.2 * FT, 200.0
-    np.testing.assert_allclose(gm.a[0], np.exp(-7.0 * 0.01 / np.array([L_u, L_u, L_w])),
-                               rtol=1e-9, err_msg="decay")
-    np.testing.assert_allclose(gm.sigma0, [sigma_u, sigma_u, sigma_w], rtol=1e-6,
-                               err_msg="intensities")
-    # a^2 sigma^2 + q = sigma^2: the gust keeps its variance
-    np.testing.assert_allclose(gm.a[5] ** 2 * gm.sigma0**2 + gm.q[5], gm.sigma0**2, rtol=1e-9)
+    np.testing.assert_allclose(gm.a[0, :2], np.exp(-V * dt / L_u), rtol=1e-9, err_msg="decay")
+    np.testing.assert_allclose(gm.a[5, 0] ** 2 * sigma_u**2 + gm.q[5, 0], sigma_u**2,
+                               rtol=1e-5, err_msg="horizontal variance kept")
+    Phi = gm.a[0, 2:].reshape(2, 2)
+    c = np.ones(2)
+    np.testing.assert_allclose(c @ gm.P0[2:, 2:] @ c, sigma_w**2, rtol=1e-5)
+    T = L_w / V
+    P, M = gm.P0[2:, 2:].copy(), np.eye(2)
+    for k in range(1, int(2 * T / dt) + 1):
+        M = Phi @ M
+        P = Phi @ P @ Phi.T + np.diag(gm.q[k - 1, 2:])
+        tau = k * dt
+        if k % int(T / (2 * dt)) == 0:  # tau = T/2, T, 3T/2, 2T
+            want = sigma_w**2 * (1.0 - tau / (2.0 * T)) * np.exp(-tau / T)
+            got = c @ M @ gm.P0[2:, 2:] @ c
+            assert abs(got - want) <= 0.01 * sigma_w**2, (tau, got, want)
+    np.testing.assert_allclose(c @ P @ c, sigma_w**2, rtol=0.01, err_msg="vertical stationary")
 
 
 def test_innovations_at_the_truth_are_white_with_unit_variance(base, truth) -> None:
@@ -156,8 +169,8 @@ def test_filter_error_recovers_a_turbulent_log_output_error_misses(base, truth) 
     """60 s of doublets at 50 Hz in light Dryden turbulence (seed 6), default sensors: output
     error (wind="segment") puts CD0 at +49.6 % and 3.7 corrected standard deviations off
     (measured, docs/identification.md); filter error has every coefficient within 10 % of the
-    truth and inside 3 standard deviations (measured -5.8, +4.4, -0.2, -1.0 %, all within one
-    standard deviation)."""
+    truth and inside 3 standard deviations (measured -0.5, 0.0, +0.3, -0.0 %, all within 0.2
+    standard deviations)."""
     log = _turbulent_log(truth[0], 6, 60.0, 0.02)
     res = identify([log], base, NAMES, IdentifySettings(method="filter-error",
                                                         turbulence_airspeed=7.0))

@@ -103,19 +103,20 @@ class FilterProblem:
             x0 = np.zeros(NA)
             x0[:NZ] = z0
             x0[MEAN] = w[:2]
-            P0 = np.diag(np.concatenate([_P0_SIGMA, gm.sigma0, [_MEAN_SIGMA0] * 2,
+            P0 = np.diag(np.concatenate([_P0_SIGMA, np.zeros(4), [_MEAN_SIGMA0] * 2,
                                          [_BIAS_SIGMA0] * 3]) ** 2)
+            P0[GUST, GUST] = gm.P0
             gusts.append(gm)
             x0s.append(x0)
             P0s.append(P0)
         return cls(list(logs), model, rows, gusts, x0s, P0s, 2 if estimate_turbulence else 0)
 
     def split(self, phi: Array) -> tuple[Array, Array]:
-        """The parameters and the gust variance factors ``(k_h^2, k_h^2, k_v^2)`` of the
+        """The parameters and the gust variance factors ``(k_h^2, k_h^2, k_v^2, k_v^2)`` of the
         unknowns ``phi = [theta | log k_h, log k_v]``."""
         n = self.model.n_params
         k = np.exp(2.0 * phi[n:n + 2]) if self.n_gust else np.ones(2)
-        return phi[:n], np.array([k[0], k[0], k[1]])
+        return phi[:n], np.array([k[0], k[0], k[1], k[1]])
 
 
 @dataclass
@@ -201,9 +202,9 @@ def _measure(fp: FilterPass, x: Array, P: Array, y_row: Array, ok: Mask, R: Arra
 def _run_log(fp: FilterPass, pr: FilterProblem, i: int, phi: Array, R: Array) -> None:
     """The filter over log ``i``; adds to ``fp`` (see :class:`FilterPass`).
 
-    Between two measured rows the state is stepped row by row; the covariance is propagated
-    once, with the Jacobian of the first step raised to the number of steps (the log rows are
-    far faster than the vehicle's modes) and the gust variance of all of them.
+    Between two measured rows the state and the covariance are stepped row by row, the
+    covariance with the Jacobian of the first of those steps (the log rows are far faster than
+    the vehicle's modes) and each row's gust variance.
     """
     log, gm, rows = pr.logs[i], pr.gusts[i], pr.rows
     theta, kk = pr.split(phi)
@@ -219,22 +220,18 @@ def _run_log(fp: FilterPass, pr: FilterProblem, i: int, phi: Array, R: Array) ->
     innov = np.full_like(log.y, np.nan)
     norm = np.full_like(log.y, np.nan)
     pred = np.full_like(log.y, np.nan)
-    A1, m = None, 0
+    A1 = None
     for k in range(log.n - 1):
         if A1 is None:
             A1 = rows.jac_np(x, cmds[k], float(dt[k]), theta, gm.a[k])
         x = rows.step_np(x, cmds[k], float(dt[k]), theta, gm.a[k])
-        q[:12] += _Q_FLOOR * dt[k]
-        q[GUST] += gm.q[k] * kk
-        m += 1
-        if not any_row[k + 1] and k + 2 < log.n:
-            continue
-        Am = np.linalg.matrix_power(A1, m)
-        P = Am @ P @ Am.T + np.diag(q)
-        A1, m = None, 0
-        q[:] = 0.0
+        q[:12] = _Q_FLOOR * dt[k]
+        q[GUST] = gm.q[k] * kk
+        P = A1 @ P @ A1.T
+        P[np.diag_indices(NA)] += q
         if not any_row[k + 1]:
             continue
+        A1 = None
         ok = has[k + 1]
         out = _measure(fp, x, P, log.y[k + 1], ok, R, rows, log.t[k + 1] >= t_count)
         if out is None or not np.isfinite(fp.nll):

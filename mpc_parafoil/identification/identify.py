@@ -168,6 +168,10 @@ class IdentificationResult:
         Parameters the logs do not excite, pairs that cannot be told apart.
     vehicle : Vehicle
         The base vehicle with the estimates.
+    method : str
+        ``"output-error"`` or ``"filter-error"`` (then ``wind`` is the filter's final mean wind,
+        ``wind_segments`` the same per log, ``rms`` that of the innovations, ``std_corrected``
+        equal to ``std``, and ``trace`` holds the one-step predictions and the whiteness).
     """
 
     estimates: tuple[ParameterEstimate, ...]
