@@ -4,7 +4,7 @@ In turbulence the output-error cost treats the gust response as measurement nois
 residuals are coloured and its information matrix over-confident. The filter-error method
 (Maine & Iliff 1981; Jategaonkar, *Flight Vehicle System Identification*, ch. 5) models the
 turbulence as process noise instead: an extended Kalman filter on the project's own model with
-the Gauss-Markov gust of :mod:`~mpc_parafoil.identification.filter_model` as part of its state
+the Dryden gust of :mod:`~mpc_parafoil.identification.filter_model` as part of its state
 predicts every sample; its innovations ``e_k = y_k - h(x_k^-)`` are white with covariance
 ``S_k = H_k P_k^- H_k^T + R`` when the model is right, and the parameters minimise their
 negative log-likelihood

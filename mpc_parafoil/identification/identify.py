@@ -75,7 +75,7 @@ class IdentifySettings:
         noise (:mod:`~.filter_error`; ``segment_s`` and ``wind`` do not apply: the filter
         estimates a constant horizontal mean wind and the gust).
     turbulence : {"light", "moderate", "severe"}
-        MIL-F-8785C level of the filter's Dryden-like gust model (W20 = 15, 30, 45 kt).
+        MIL-F-8785C level of the filter's Dryden gust model (W20 = 15, 30, 45 kt).
     turbulence_airspeed : float or None
         Airspeed ``V`` of the gust model's time constants ``L / V``, m/s (> 0); ``None`` takes
         each log's first-row ground speed.
