@@ -23,10 +23,10 @@ is generated from those very Functions of its public problem description
 flows into the C. The QP solver follows the controller's ``qp_solver``:
 
 * ``"daqp"``: DAQP's C sources of the installed version (:mod:`~mpc_parafoil.codegen.daqp_sources`)
-  with its workspace on a static arena, set up at init and updated in place from a cold
-  working set every step, as :class:`~mpc_parafoil.control.nmpc_qp.CondensedQP` does in Python:
-  the Python twin (:func:`python_twin`) is the controller itself (its QP data equal the C's to
-  rounding);
+  with its workspace on a static arena, set up at init and updated in place every step,
+  solved from the previous solve's working set shifted by one interval, as
+  :class:`~mpc_parafoil.control.nmpc_qp.CondensedQP` does in Python: the Python twin
+  (:func:`python_twin`) is the controller itself (its QP data equal the C's to rounding);
 * ``"osqp"``: OSQP's embedded code in mode 2 (``parameters="matrices"``: the values of ``P``
   and ``A`` are updated and the KKT matrix refactorized every step, ``rho`` adapts as in
   Python). Embedded OSQP does not polish: the twin is the controller set up without polishing.
@@ -343,6 +343,10 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
     box_nz = [int(np.flatnonzero((jrow == r) & (jcol == pb.n_defects + j))[0])
               for j, r in enumerate(box)]
     inf = DAQP_INF
+    rows = np.concatenate([box, gen])
+    pos = np.empty(len(rows), dtype=int)
+    pos[rows] = np.arange(len(rows))
+    shift = pos[np.asarray(pb.constraint_shift, dtype=int)[rows]]
     # P_c in DAQP's M (nzc x len(gen)), which DAQP forms after its last read of H
     pc_in_m = len(gen) >= nzc
     source = daqp_c.SOURCE.substitute(
@@ -350,7 +354,8 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
         ng=pb.n_defects, nc=pb.n_constraints, nzc=nzc, ngen=len(gen), nms=nms, nnzp=P.nnz(),
         nnzj=J.nnz(), iwind=NX + ref_layout(mpc)["wind"][0],
         step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
-        iter_limit=s.qp_max_iter, rows=c_array("rows_", np.concatenate([box, gen]), "int"),
+        iter_limit=s.qp_max_iter, rows=c_array("rows_", rows, "int"),
+        shift=c_array("shift_", shift, "int"),
         gen_of=c_array("gen_of_", gen_of, "int"), box_nz=c_array("box_nz_", box_nz, "int"),
         p_colind=c_array("p_colind_", P.colind(), "int"), p_row=c_array("p_row_", P.row(), "int"),
         jc_colind=c_array("jc_colind_", J.colind(), "int"),

@@ -232,7 +232,7 @@ def header(mpc: NonlinearMPC, vehicle: str, layout: dict[str, tuple[int, int]]) 
     if s.qp_solver == "daqp":
         qp_text = ("condensed onto the 2N inputs and 2N slacks (states eliminated through\n"
                    f" * the exact interval Jacobians), DAQP (dual active set), iter_limit = "
-                   f"{s.qp_max_iter}, cold\n * working set every step.")
+                   f"{s.qp_max_iter}, from the last\n * working set shifted by one interval.")
         iterations = "DAQP active-set iterations, summed over the SQP iterations"
     else:
         qp_text = (f"sparse, OSQP embedded (matrix updates), eps = {s.qp_eps!r},\n"

@@ -134,14 +134,18 @@ static int t_column(int j, double *out)
     return kj;
 }
 
-/* y = P e with P symmetric, from the nonzeros of its upper triangle */
+/* y = P e with P symmetric, from the nonzeros of its upper triangle; the columns before the
+   first nonzero of e add only zeros (their rows of the upper triangle are before it too) */
 static void sym_times(const double *e, double *y)
 {
     int i;
-    int j;
+    int j = 0;
     int k;
     memset(y, 0, sizeof(double) * NW);
-    for (j = 0; j < NW; j++) {
+    while (j < NW && e[j] == 0.0) {
+        j++;
+    }
+    for (; j < NW; j++) {
         for (k = p_colind_[j]; k < p_colind_[j + 1]; k++) {
             i = p_row_[k];
             y[i] += px_[k] * e[j];

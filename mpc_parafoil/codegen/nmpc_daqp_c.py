@@ -5,8 +5,8 @@ Used by :func:`mpc_parafoil.codegen.nmpc.generate` when the controller's ``qp_so
 :class:`~mpc_parafoil.control.nmpc_qp.CondensedQP`: the linearization and the condensing
 (:mod:`~mpc_parafoil.codegen.nmpc_condense_c`, interval by interval, without the stored ``T``)
 give the dense QP in the inputs and slacks, one DAQP workspace set up at init is updated with
-it from a cold working set and solved, and the step is expanded through the forward recursion
-``dX = T z + t``.
+it and solved from the previous solve's working set shifted by one interval, and the step is
+expanded through the forward recursion ``dX = T z + t``.
 
 Static RAM is shared between the step's phases: ``P_c`` is written into DAQP's own ``M``
 buffer (DAQP reads ``H`` only while it factorizes it, before it forms ``M`` from ``A``; a
@@ -208,6 +208,9 @@ ${jc_colind}
 ${jc_row}
 ${c_lo}
 ${c_hi}
+/* the DAQP row (same order) whose working-set mark each row takes when the set is shifted by
+   one interval: the same constraint one stage later, the last stage its own */
+${shift}
 
 static double w_[NW];
 static double p_[NP];
@@ -322,9 +325,26 @@ static int qp_status(int exitflag)
     }
 }
 
-/* the condensed QP (DAQP's data filled by condense): update DAQP, solve from a cold working
-   set, expand the step into d_ and the multipliers into yc_; returns PF_NMPC_STATUS_SOLVED or
-   why not */
+/* DAQP's starting working set before a step (CondensedQP.warm_start): none after a cold
+   start, else the last solve's shifted by one interval */
+static void warm_start(void)
+{
+    int last[NCON];
+    int i;
+    if (!have_w_) {
+        memset(sense_, 0, sizeof sense_);
+        return;
+    }
+    memcpy(last, sense_, sizeof last);
+    for (i = 0; i < NCON; i++) {
+        sense_[i] = last[shift_[i]];
+    }
+}
+
+/* the condensed QP (DAQP's data filled by condense): update DAQP, solve from the working set
+   in sense_, expand the step into d_ and the multipliers into yc_, and keep the solve's
+   working set (a nonzero multiplier: active at the bound of its sign) in sense_ for the next;
+   returns PF_NMPC_STATUS_SOLVED or why not */
 static int solve_qp(int *iterations)
 {
     DAQPResult res;
@@ -332,6 +352,7 @@ static int solve_qp(int *iterations)
     int i;
     flag = daqp_update_ldp(DAQP_UPDATE_Rinv | DAQP_UPDATE_M | DAQP_UPDATE_v | DAQP_UPDATE_d
                            | DAQP_UPDATE_sense, &daqp_, &qp_);
+    memset(sense_, 0, sizeof sense_);
     if (flag < 0) {
         return qp_status(flag);
     }
@@ -348,6 +369,7 @@ static int solve_qp(int *iterations)
     }
     for (i = 0; i < NCON; i++) {
         yc_[rows_[i]] = lam_[i];
+        sense_[i] = lam_[i] > 0.0 ? DAQP_ACTIVE : lam_[i] < 0.0 ? DAQP_ACTIVE | DAQP_LOWER : 0;
     }
     forward(z_, d_);
     memcpy(d_ + NG, z_, sizeof z_);
@@ -399,6 +421,7 @@ int pf_nmpc_step(const double *x, const double *ref, double *u, pf_nmpc_info *in
         fallback(u, info, PF_NMPC_STATUS_FAILED);
         return 1;
     }
+    warm_start();
     for (it = 1; it <= n_it; it++) {
         int qp_its = 0;
         int qp;

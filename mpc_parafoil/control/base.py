@@ -335,6 +335,9 @@ class NMPCProblem(_Problem):
         Bounds of ``c``.
     condensed : bool
         Whether the SQP's QP is the condensed one (DAQP).
+    constraint_shift : int array
+        For each row of ``c``, the same constraint one stage later (the last stage: itself):
+        how DAQP's working set is shifted from step to step with the primal guess.
     """
 
     n_variables: int = 0
@@ -350,3 +353,4 @@ class NMPCProblem(_Problem):
     c_lower: Array = field(default_factory=lambda: np.zeros(0))
     c_upper: Array = field(default_factory=lambda: np.zeros(0))
     condensed: bool = False
+    constraint_shift: Array = field(default_factory=lambda: np.zeros(0, dtype=np.intp))

@@ -77,7 +77,7 @@ from mpc_parafoil.control.base import (
     SolveStatus,
     StepResult,
 )
-from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization
+from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization, shift_rows
 from mpc_parafoil.control.nmpc_settings import (
     INTEGRATORS,
     NMPCSettings,
@@ -306,6 +306,7 @@ class NonlinearMPC(PathStep, NMPCIterations):
         Aqp = ca.vertcat(Jg, Jcv)
         self._P_sp, self._A_sp = Hv.sparsity(), Aqp.sparsity()
         self._ng, self._nc = NX * (N + 1), cv.shape[0]
+        self._c_shift = shift_rows([2, 3, 2, 1, 1], N, self._nc)  # c's stage blocks (_terms)
         lin = ca.Function("nmpc_linearize", [w, p],
                           [fv, gradv, g, cv, Hv.nz[:], Aqp.nz[:]],
                           ["w", "p"], ["f", "grad", "g", "c", "Px", "Ax"])
@@ -342,7 +343,8 @@ class NonlinearMPC(PathStep, NMPCIterations):
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
         elif self._condensed:
-            self._cqp = CondensedQP(self._P_sp, Jcv.sparsity(), self._ng, s.qp_max_iter)
+            self._cqp = CondensedQP(self._P_sp, Jcv.sparsity(), self._ng, s.qp_max_iter,
+                                    self._c_shift)
         else:
             self._setup_osqp()
 
@@ -387,7 +389,7 @@ class NonlinearMPC(PathStep, NMPCIterations):
             functions=functions,
             hessian_sparsity=self._P_sp, jacobian_sparsity=self._A_sp,
             constraint_sparsity=c_sparsity, c_lower=self._cl, c_upper=self._cu,
-            condensed=self._condensed)
+            condensed=self._condensed, constraint_shift=self._c_shift)
 
     def _setup_osqp(self) -> None:
         s = self.settings
@@ -566,6 +568,8 @@ class NonlinearMPC(PathStep, NMPCIterations):
         if not np.all(np.isfinite(p)):
             return self._fallback(SolveStatus.FAILED, t0, 0, {"reason": "non-finite input"})
         cold = self._w is None
+        if self._cqp is not None:  # DAQP's working set: forgotten, or shifted with the guess
+            self._cqp.warm_start(cold, shift)
         w = self._initial_guess(p, shift)
         if self.settings.solver == "ipopt":
             return self._solve_ipopt(w, p, t0)

@@ -49,11 +49,13 @@ import scipy.sparse as sp
 from mpc_parafoil.control.base import SolveStatus, qp_status
 from mpc_parafoil.errors import SolverError
 
-__all__ = ["CONDENSED_OUTPUTS", "CondensedQP", "QPResult", "box_rows", "condensed_linearization"]
+__all__ = ["CONDENSED_OUTPUTS", "CondensedQP", "QPResult", "box_rows", "condensed_linearization",
+           "shift_rows", "warm_sense"]
 
 Array = npt.NDArray[np.float64]
 DAQP_INF = 1e30  # DAQP's "no bound"
 DAQP_EQ_REDUCTION_OFF = -1  # keep equality rows as constraints: no allocation in updates
+DAQP_ACTIVE, DAQP_LOWER = 1, 2  # DAQP's constraint marks: in the working set, at the lower bound
 CONDENSED_OUTPUTS = ("f", "grad", "g", "c", "Px", "Pc", "qc", "Ac", "lc", "uc", "T", "t")
 """Outputs of :func:`condensed_linearization`, in order."""
 
@@ -160,10 +162,16 @@ class CondensedQP:
     slack rows, whose derivative is 1 by construction).
 
     One DAQP workspace is set up at construction (placeholder data: ``H = I``, zero rows,
-    infinite bounds) and updated in place with every QP, from a cold working set (all
-    constraints inactive): the same calls, on the same memory layouts, as the generated C
-    (``mpc_parafoil/codegen/nmpc_daqp_c.py``), which condenses the same QP stage by stage
-    (equal to rounding) and therefore reproduces these solves.
+    infinite bounds) and updated in place with every QP: the same calls, on the same memory
+    layouts, as the generated C (``mpc_parafoil/codegen/nmpc_daqp_c.py``), which condenses the
+    same QP stage by stage (equal to rounding) and therefore reproduces these solves.
+
+    Each solve starts DAQP from a working set (its ``sense`` marks, :func:`warm_sense`): the
+    constraints with a nonzero multiplier in the previous solve, at the bound its sign says;
+    :meth:`warm_start` shifts that set by one interval with the primal guess (each row takes
+    the mark of its ``shift`` row, the same constraint one stage later) or forgets it (a cold
+    start: all constraints inactive). DAQP drops what does not belong to the new optimum, so
+    the solution is the same; only the active-set iterations are fewer.
 
     Parameters
     ----------
@@ -175,10 +183,13 @@ class CondensedQP:
         Number of shooting constraints (states in ``w``: ``nx (N + 1)``).
     iter_limit : int
         DAQP iteration budget.
+    shift : int array, optional
+        For each row of ``J_c``, the row whose mark it takes when the working set is shifted
+        (:func:`shift_rows`); default: each row its own.
     """
 
     def __init__(self, P_sparsity: ca.Sparsity, Jc_sparsity: ca.Sparsity, ng: int,
-                 iter_limit: int) -> None:
+                 iter_limit: int, shift: npt.ArrayLike | None = None) -> None:
         self.nw = int(P_sparsity.shape[1])
         self.iter_limit = iter_limit
         self.box, self.gen = box_rows(Jc_sparsity, ng)
@@ -190,12 +201,26 @@ class CondensedQP:
         self._diag = np.flatnonzero(rows == cols)
         self._diag_at = rows[self._diag]
         self._sense = np.zeros(nc, dtype=np.intc)
+        succ = np.arange(nc) if shift is None else np.asarray(shift, dtype=np.intp)
+        if succ.shape != (nc,) or np.any((succ < 0) | (succ >= nc)):
+            raise SolverError(f"CondensedQP shift: expected {nc} rows of J_c, got {succ!r}")
+        pos = np.empty(nc, dtype=np.intp)
+        pos[self.rows] = np.arange(nc)
+        self.shift = pos[succ[self.rows]]  # in DAQP's row order
         self._model = daqp.Model()
         self._model.settings = {"iter_limit": iter_limit, "eq_reduction": DAQP_EQ_REDUCTION_OFF}
         flag, _ = self._model.setup(np.eye(nz), np.zeros(nz), np.zeros((len(self.gen), nz)),
                                     np.full(nc, DAQP_INF), np.full(nc, -DAQP_INF), self._sense)
         if flag < 0:
             raise SolverError(f"DAQP setup: expected a non-negative exit flag, got {flag}")
+
+    def warm_start(self, cold: bool, shift: bool = True) -> None:
+        """Before a step: forget the working set (``cold``), else shift it by one interval
+        (``shift``) or keep it."""
+        if cold:
+            self._sense[:] = 0
+        elif shift:
+            self._sense[:] = self._sense[self.shift]
 
     def solve(self, outs: list[Array]) -> QPResult:
         """Solve the QP given the buffers of :data:`CONDENSED_OUTPUTS` (``Pc`` and ``Ac``
@@ -205,22 +230,26 @@ class CondensedQP:
         Ac = Acv.reshape(nc, nz, order="F")
         box, gen, rows = self.box, self.gen, self.rows
         if box.size and not np.all(Ac[box, np.arange(nz)] == 1.0):
+            self._sense[:] = 0
             return QPResult(SolveStatus.FAILED, None, None, float("nan"), 0, 0)
         # H as the C passes it: the column-major buffer read row by row (P_c^T = P_c)
         flag = self._model.update(H=Pcv.reshape(nz, nz), f=qc, A=np.ascontiguousarray(Ac[gen]),
                                   bupper=uc[rows], blower=lc[rows], sense=self._sense)
         if flag < 0:
+            self._sense[:] = 0
             return QPResult(qp_status("daqp", int(flag)), None, None,
                             float("nan"), 0, int(flag))
         z, _fv, flag, info = self._model.solve()
         its = int(info.get("iterations", 0))
         status = qp_status("daqp", int(flag))
+        self._sense[:] = 0
         if status is not SolveStatus.SOLVED or not np.all(np.isfinite(z)):
             bad = status if status is not SolveStatus.SOLVED else SolveStatus.FAILED
             return QPResult(bad, None, None, float("nan"), its, int(flag))
         z = np.asarray(z, dtype=float)
         yc = np.empty(nc)
         yc[rows] = info["lam"]
+        self._sense[:] = warm_sense(np.asarray(info["lam"], dtype=float))
         ng = len(t)
         T = Tv.reshape(ng, -1, order="F")
         d = np.concatenate([T @ z[:T.shape[1]] + t, z])
@@ -232,6 +261,49 @@ class CondensedQP:
         # (r: the condensed QP's own stationarity residual)
         Pd[ng:] -= Pcv.reshape(nz, nz, order="F") @ z + qc + Ac.T @ yc
         return QPResult(SolveStatus.SOLVED, d, yc, float(np.max(np.abs(Pd))), its, int(flag))
+
+
+def warm_sense(lam: Array) -> npt.NDArray[np.intc]:
+    """DAQP's ``sense`` marks of a working set from the multipliers ``lam`` of a solve:
+    active at the upper bound where ``lam > 0``, at the lower where ``lam < 0``, inactive where
+    zero (the rule of the generated C).
+
+    Parameters
+    ----------
+    lam : array
+        DAQP's multipliers, in its row order.
+    """
+    return np.where(lam > 0.0, DAQP_ACTIVE,
+                    np.where(lam < 0.0, DAQP_ACTIVE | DAQP_LOWER, 0)).astype(np.intc)
+
+
+def shift_rows(blocks: list[int], horizon: int, n_rows: int) -> npt.NDArray[np.intp]:
+    """For each row of ``c``, the same constraint one stage later (the last stage: itself):
+    the rows of a working set shifted by one interval, as the primal guess is.
+
+    Parameters
+    ----------
+    blocks : list of int
+        ``c`` as consecutive blocks, each of ``horizon`` stages of that many rows.
+    horizon : int
+        Stages per block.
+    n_rows : int
+        Rows of ``c`` (checked against the blocks).
+
+    Raises
+    ------
+    SolverError
+        If the blocks do not make ``n_rows`` rows.
+    """
+    if sum(blocks) * horizon != n_rows:
+        raise SolverError(f"shift_rows: expected blocks of {n_rows} rows, got "
+                          f"{sum(blocks)} x {horizon}")
+    out, start = [], 0
+    for per in blocks:
+        k = np.minimum(np.arange(horizon) + 1, horizon - 1)
+        out.append((start + per * k[:, None] + np.arange(per)[None, :]).ravel())
+        start += per * horizon
+    return np.concatenate(out).astype(np.intp)
 
 
 def box_rows(Jc_sparsity: ca.Sparsity, ng: int) -> tuple[npt.NDArray[np.intp],
