@@ -27,7 +27,13 @@ steps did not move. The DAQP NMPC's ``pf_nmpc.c``, ``pf_nmpc_funcs.c``/``.h`` an
 ``pf_nmpc_daqp_alloc.c`` and the OSQP NMPC's ``pf_nmpc.c`` were re-recorded when the DAQP
 library's condensing moved into the C, interval by interval (for its static RAM; the arena
 sized without the spare quarter) and both libraries' shifted guess into ``grad_``; the Python
-steps, the drops and the linear MPC's library did not move.
+steps, the drops and the linear MPC's library did not move. The DAQP NMPC's ``pf_nmpc.c``,
+``pf_nmpc.h``, its steps and the ``nmpc_perfect`` drop were re-recorded when the NMPC's DAQP
+solves started from the last working set shifted by one interval (in Python and in the C): the
+same QP solutions to rounding (the drop's metrics move in the last bits; its saturation
+fraction, a count of commands at a rate or box bound, by 1.5 % of the steps, commands that sit
+on a bound to the last bit); the other drops, the OSQP NMPC's and the linear MPC's libraries
+did not move.
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 
