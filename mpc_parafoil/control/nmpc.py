@@ -185,15 +185,15 @@ class NonlinearMPC(PathStep, NMPCIterations):
         k3 = f(x + 0.5 * h * k2, u, wd)
         k4 = f(x + h * k3, u, wd)
         xf = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        sub = ca.Function("nmpc_rk4_sub", [x, u, wd], [xf, ca.jacobian(xf, x),
-                                                        ca.jacobian(xf, u)])
+        # a sub-step chains its Jacobians onto the interval's so far, in SX (with their sparsity)
+        Jx, A0, B0 = ca.jacobian(xf, x), ca.SX.sym("A", NX, NX), ca.SX.sym("B", NX, NU)
+        chain = ca.Function("nmpc_rk4_sub", [x, u, wd, A0, B0],
+                            [xf, ca.mtimes(Jx, A0), ca.mtimes(Jx, B0) + ca.jacobian(xf, u)])
         xm, um, wm = ca.MX.sym("x", NX), ca.MX.sym("u", NU), ca.MX.sym("wind", 3)
         xk, A, B = xm, ca.MX.eye(NX), ca.MX(NX, NU)
         for _ in range(self.substeps):
-            xk, Aj, Bj = sub(xk, um, wm)
-            A, B = ca.mtimes(Aj, A), ca.mtimes(Aj, B) + Bj
+            xk, A, B = chain(xk, um, wm, A, B)
         FJ = ca.Function("nmpc_interval_jac", [xm, um, wm], [xk, A, B])
-        # values only (a call of ``sub`` would evaluate its Jacobians too)
         sub_value = ca.Function("nmpc_rk4_sub_value", [x, u, wd], [xf])
         xk = xm
         for _ in range(self.substeps):
