@@ -33,7 +33,9 @@ solves started from the last working set shifted by one interval (in Python and 
 same QP solutions to rounding (the drop's metrics move in the last bits; its saturation
 fraction, a count of commands at a rate or box bound, by 1.5 % of the steps, commands that sit
 on a bound to the last bit); the other drops, the OSQP NMPC's and the linear MPC's libraries
-did not move.
+did not move. Both NMPC libraries' files and the OSQP NMPC's rows and steps were re-recorded
+when the RK4 sub-step chained its Jacobians in SX (``nmpc_rk4_sub(x, u, wind, A, B)``; the
+OSQP twin's steps move in the last bits); the DAQP NMPC's steps and the drops did not move.
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 
