@@ -353,4 +353,5 @@ class NMPCProblem(_Problem):
     c_lower: Array = field(default_factory=lambda: np.zeros(0))
     c_upper: Array = field(default_factory=lambda: np.zeros(0))
     condensed: bool = False
-    constraint_shift: Array = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    constraint_shift: npt.NDArray[np.intp] = field(
+        default_factory=lambda: np.zeros(0, dtype=np.intp))
