@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -84,9 +85,16 @@ class AirProblem:
     def run_end(self) -> Array:
         return self.start + self.run * _t(self.psi0)
 
+    @cached_property
+    def base(self) -> list[Prim] | None:
+        """The shortest Dubins path from the end of the release run to the final entry
+        (computed once per problem: every S-turn family and its bisection start from it; treat
+        it as read-only)."""
+        return shortest(self.run_end, self.psi0, self.end, self.psi_f, self.radius)
+
     def shortest_length(self) -> float:
         """Length of the shortest path (release run included), m."""
-        prims = shortest(self.run_end, self.psi0, self.end, self.psi_f, self.radius)
+        prims = self.base
         return self.run + (math.inf if prims is None else sum(map(prim_length, prims)))
 
 
@@ -152,7 +160,7 @@ def _family_prims(pb: AirProblem, fam: str, word: str, v: float, side: float = 1
             return None
         return [*head, *((("energy", "wide turns"), p) for p in body)]
     # S-turn through a via point beside the longest straight of the shortest path
-    base = shortest(p1, pb.psi0, pb.end, pb.psi_f, r) or []
+    base = pb.base or []
     lines = [p for p in base if p[0] == "line" and prim_length(p) > 1.0]
     if lines:
         a, b = max(((p[1], p[2]) for p in lines), key=lambda ab: float(np.hypot(*(ab[1] - ab[0]))))
@@ -181,7 +189,7 @@ def _weave(pb: AirProblem, n: int, side: float, v: float,
            head: list[tuple[tuple[str, str], Prim]]) -> list[tuple[tuple[str, str], Prim]] | None:
     """S-turns: the longest straight of the shortest path flown as ``n`` cycles of arcs
     ``theta, -2 theta, theta`` of radius ``R + v`` (``sin theta = L / (4 n (R + v))``)."""
-    base = shortest(pb.run_end, pb.psi0, pb.end, pb.psi_f, pb.radius)
+    base = pb.base
     if base is None:
         return None
     lines = [i for i, p in enumerate(base) if p[0] == "line" and prim_length(p) > 1.0]

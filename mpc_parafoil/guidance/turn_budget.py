@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mpc_parafoil._checks import float_array, is_finite, short_repr
-from mpc_parafoil.analysis.trim import trim
+from mpc_parafoil.analysis.performance import performance
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import Array
 
@@ -89,8 +89,11 @@ class TurnBudget:
     def from_model(cls, model: ParafoilModel, brakes: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75,
                                                                           1.0),
                    **kwargs: Any) -> TurnBudget:
-        """Trim the steady turn at full asymmetric brake (``delta_a = 1``) at each brake."""
-        rates = [abs(float(trim(model, float(b), 1.0).turn_rate)) for b in brakes]
+        """Trim the steady turn at full asymmetric brake (``delta_a = 1``) at each brake (the
+        model's :class:`~mpc_parafoil.analysis.performance.Performance`: trimmed once per
+        model, so every plan and re-plan of a flight shares them)."""
+        perf = performance(model)
+        rates = [abs(float(perf.trim(float(b), 1.0).turn_rate)) for b in brakes]
         return cls(np.asarray(brakes, dtype=float), np.asarray(rates), **kwargs)
 
     @classmethod
