@@ -15,7 +15,6 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
-import scipy.signal
 
 from mpc_parafoil.analysis.linearize import WIND_STATES, LinearModel
 from mpc_parafoil.errors import SolverError
@@ -228,6 +227,8 @@ def davison_gains(A: npt.ArrayLike, B: npt.ArrayLike, C: npt.ArrayLike, poles: n
     n, p = A_.shape[0], C_.shape[0]
     Aa, Ba = augment(A_, B_, C_)
     want = check_poles(poles, n + p, int(np.linalg.matrix_rank(Ba)))
+    import scipy.signal  # here: its import takes about a second, and only the design needs it
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # YT not converged: still exact poles
