@@ -35,6 +35,7 @@ __all__ = [
     "build",
     "casadi_sources",
     "external_symbols",
+    "lmpc_fallback_c",
     "run_driver",
     "run_timing",
     "run_valgrind",
@@ -456,6 +457,35 @@ static int finite_all(const double *v, int n)
 }
 """
 """C of ``finite_all``, shared by the generated steps."""
+
+
+def lmpc_fallback_c(forget: str = "") -> str:
+    """C of the linear MPC's ``fallback``: the previous plan shifted by one step while it lasts,
+    else the safe command 0, with NaN residuals (the OSQP and the DAQP step share it).
+
+    Parameters
+    ----------
+    forget : str
+        C statements run first after counting the fallback (e.g. dropping a warm start).
+    """
+    return ("static void fallback(double *u, pf_lmpc_info *info, int status)\n{\n"
+            "    fallbacks_++;\n" + forget + """    if (plan_len_ > 1) {
+        plan_start_++;
+        plan_len_--;
+        u[0] = plan_[plan_start_];
+        info->fallback = PF_LMPC_FALLBACK_SHIFTED_PLAN;
+    } else {
+        plan_len_ = 0;
+        u[0] = 0.0;
+        info->fallback = PF_LMPC_FALLBACK_SAFE_COMMAND;
+    }
+    info->status = status;
+    info->cost = NAN;
+    info->primal_residual = NAN;
+    info->dual_residual = NAN;
+    info->fallbacks = fallbacks_;
+}
+""")
 
 
 STATUS_CODES = ("solved", "solved_inaccurate", "max_iter", "time_limit", "infeasible", "failed")

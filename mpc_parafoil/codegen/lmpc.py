@@ -40,6 +40,7 @@ from mpc_parafoil.codegen.common import (
     GeneratedLibrary,
     c_api_block,
     casadi_sources,
+    lmpc_fallback_c,
     measure_c,
     write_project,
 )
@@ -210,27 +211,7 @@ const double *pf_lmpc_solution(void)
     return z_;
 }
 
-static void fallback(double *u, pf_lmpc_info *info, int status)
-{
-    fallbacks_++;
-    have_z_ = 0;
-    if (plan_len_ > 1) {
-        plan_start_++;
-        plan_len_--;
-        u[0] = plan_[plan_start_];
-        info->fallback = PF_LMPC_FALLBACK_SHIFTED_PLAN;
-    } else {
-        plan_len_ = 0;
-        u[0] = 0.0;
-        info->fallback = PF_LMPC_FALLBACK_SAFE_COMMAND;
-    }
-    info->status = status;
-    info->cost = NAN;
-    info->primal_residual = NAN;
-    info->dual_residual = NAN;
-    info->fallbacks = fallbacks_;
-}
-
+${fallback}
 int pf_lmpc_step(const double *x, const double *ref, double *u, pf_lmpc_info *info)
 {
     OSQPSolver *solver = &${prefix}solver;
@@ -324,7 +305,8 @@ def generate(mpc: LinearMPC, folder: Path, vehicle: str = "") -> GeneratedLibrar
     sz_w = max(max(f.sz_w() for f in maps), 1)
     (folder / f"pf_{NAME}.h").write_text(_header(twin.qp, vehicle))
     (folder / f"pf_{NAME}.c").write_text(_SOURCE.substitute(
-        finite_all=FINITE_ALL_C, prefix=PREFIX, sz_iw=sz_iw, sz_w=sz_w))
+        finite_all=FINITE_ALL_C, fallback=lmpc_fallback_c("    have_z_ = 0;\n"), prefix=PREFIX,
+        sz_iw=sz_iw, sz_w=sz_w))
     s = mpc.settings
     lib = GeneratedLibrary(name=NAME, folder=folder, nx=NX, nref=s.horizon + 1, nu=1,
                            nz=twin.qp.nz, settings=settings_dict(s))

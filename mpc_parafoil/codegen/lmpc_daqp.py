@@ -34,6 +34,7 @@ from mpc_parafoil.codegen.common import (
     CodegenError,
     GeneratedLibrary,
     casadi_sources,
+    lmpc_fallback_c,
     measure_c,
     write_project,
 )
@@ -257,26 +258,7 @@ const double *pf_lmpc_solution(void)
     return z_;
 }
 
-static void fallback(double *u, pf_lmpc_info *info, int status)
-{
-    fallbacks_++;
-    if (plan_len_ > 1) {
-        plan_start_++;
-        plan_len_--;
-        u[0] = plan_[plan_start_];
-        info->fallback = PF_LMPC_FALLBACK_SHIFTED_PLAN;
-    } else {
-        plan_len_ = 0;
-        u[0] = 0.0;
-        info->fallback = PF_LMPC_FALLBACK_SAFE_COMMAND;
-    }
-    info->status = status;
-    info->cost = NAN;
-    info->primal_residual = NAN;
-    info->dual_residual = NAN;
-    info->fallbacks = fallbacks_;
-}
-
+${fallback}
 static int qp_status(int exitflag)
 {
     switch (exitflag) {
@@ -376,7 +358,7 @@ def generate(mpc: LinearMPC, folder: Path, vehicle: str = "") -> GeneratedLibrar
                             "DAQP active-set iterations of the step")
     (folder / f"pf_{NAME}.h").write_text(header)
     (folder / f"pf_{NAME}.c").write_text(_SOURCE.substitute(
-        finite_all=FINITE_ALL_C, nms=len(twin.box), ngen=len(twin.gen),
+        finite_all=FINITE_ALL_C, fallback=lmpc_fallback_c(), nms=len(twin.box), ngen=len(twin.gen),
         rows=c_array("rows_", twin.rows, "int"), h=c_array("h_", twin.H.ravel()),
         a=c_array("a_", twin.A.ravel()), iter_limit=mpc.settings.max_iter,
         sz_iw=max(max(f.sz_iw() for f in maps), 1), sz_w=max(max(f.sz_w() for f in maps), 1)))
