@@ -16,6 +16,10 @@ lookahead settings, the scenario's ``dt`` and horizon):
   ``NMPCAutopilot`` calls it;
 * ``lookahead_command``.
 
+Then the drop's release plan is made again ``repeats`` times (``plan_drop``, in the same
+process: the model's trims are cached, so this is the planner's search and the plan's build,
+what a re-plan costs): ``plan_drop_ms``.
+
 A step's time is the wall time of the three calls; every repeat replays every step once and the
 reported times are the median and the 99th percentile of the per-step times pooled over the
 repeats (also per call). See ``bench/README.md`` for what each number means.
@@ -38,7 +42,7 @@ from machine import describe, emit, load_average  # bench/machine.py
 
 from mpc_parafoil import build_model, load_vehicle, trim
 from mpc_parafoil.flight.autopilot import MPCAutopilot
-from mpc_parafoil.flight.drop import DropScenario, run_drop
+from mpc_parafoil.flight.drop import DropScenario, plan_drop, run_drop
 from mpc_parafoil.guidance.lookahead import lookahead_command
 from mpc_parafoil.guidance.reference import heading_reference, position_reference
 from mpc_parafoil.world.navigation import Estimate
@@ -123,6 +127,12 @@ def run(cfg: Config, log: Callable[[str], None]) -> dict[str, Any]:
         per_step.extend(steps)
         per_repeat.append(round(1e3 * statistics.median(steps), 4))
         log(f"repeat {r + 1}/{cfg.repeats}: median step {per_repeat[-1]:.3f} ms")
+    plans = []
+    for _ in range(cfg.repeats):  # the release plan again, warm: the model's trims are made
+        start = time.perf_counter()
+        plan_drop(scenario, model)
+        plans.append(time.perf_counter() - start)
+    log(f"plan_drop: median {1e3 * statistics.median(plans):.1f} ms")
     load_after = load_average()
     return {
         "benchmark": "mpc_parafoil per-step guidance time along the default drop (ms)",
@@ -146,6 +156,7 @@ def run(cfg: Config, log: Callable[[str], None]) -> dict[str, Any]:
         "step_ms": _stats_ms(per_step),
         "step_ms_median_per_repeat": per_repeat,
         "call_ms": {name: _stats_ms(v) for name, v in per_call.items()},
+        "plan_drop_ms": _stats_ms(plans),
         "drop_wall_seconds": round(drop_wall, 3),
     }
 
