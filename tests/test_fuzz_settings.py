@@ -225,6 +225,12 @@ NMPC = Spec(NMPCSettings, SolverError, {
                    st.one_of(_below(0.0, inclusive=True), _above(math.pi / 2, inclusive=True))),
     "v_min": nonneg(), "slack_l1": nonneg(), "slack_l2": pos(),
     "design_brake": unit(), "solver": choice("rti", "sqp", "ipopt"),
+    # None (by the solver) or either Hessian; "exact" with OSQP is out of range
+    "hessian": Field(st.sampled_from([None, "gauss-newton", "exact"]),
+                     st.one_of(st.text(max_size=10).filter(
+                         lambda s: s not in ("gauss-newton", "exact")), st.integers(),
+                         st.lists(st.just("exact"), min_size=1, max_size=2)),
+                     extra={"solver": "sqp"}),
     "max_iter": integer(1, 10**4), "time_limit": nonneg(), "kkt_tol": pos(1.0),
     "step_tol": pos(1.0), "qp_max_iter": integer(1, 10**6), "qp_eps": pos(1.0),
     "qp_solver": choice("daqp", "osqp"),
@@ -439,7 +445,8 @@ def test_each_field_refuses_a_string_nan_none_and_a_table(spec: Spec, name: str)
     row = spec.fields[name]
     for value in _ONE_BAD:
         accepted = {
-            "poles": (None,), "qp_polish": (None,), "release_heading_deg": (None,),
+            "poles": (None,), "qp_polish": (None,), "hessian": (None,),
+            "release_heading_deg": (None,),
             "wind_from_deg": (None,), "final_track_deg": (None,), "w20": (None,),
         }.get(name, ())
         if value in accepted or (value is None and name == "level" and spec is DRYDEN):

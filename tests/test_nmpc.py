@@ -244,10 +244,15 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"terminal_weight": True}, r"NMPCSettings\.terminal_weight: expected"),
     ({"qp_polish": 1}, r"NMPCSettings\.qp_polish: expected a bool or None"),
     ({"heading_error": "track"}, r"NMPCSettings\.heading_error: expected 'course' or"),
+    ({"hessian": "newton"}, r"NMPCSettings\.hessian: expected 'gauss-newton', 'exact'"),
+    ({"hessian": "exact", "solver": "ipopt"}, r"NMPCSettings\.hessian: expected 'exact' only"),
+    ({"hessian": "exact", "solver": "sqp", "qp_solver": "osqp"},
+     r"NMPCSettings\.hessian: expected 'exact' only"),
 ], ids=["dt_zero", "dt_nan", "horizon_zero", "horizon_float", "substeps_negative",
         "q_heading_negative", "r_ds_zero", "no_da_weight", "da_max", "ds_box", "rate_da",
         "phi_max", "slack_l2", "design_brake", "solver", "max_iter", "time_limit", "kkt_tol",
-        "qp_max_iter", "compile", "bool_weight", "qp_polish", "heading_error"])
+        "qp_max_iter", "compile", "bool_weight", "qp_polish", "heading_error", "hessian",
+        "hessian_ipopt", "hessian_osqp"])
 def test_settings_validation(kwargs: dict, match: str) -> None:
     with pytest.raises(SolverError, match=match):
         NMPCSettings(**kwargs)
@@ -256,6 +261,16 @@ def test_settings_validation(kwargs: dict, match: str) -> None:
 def test_polishing_by_solver() -> None:
     assert not NMPCSettings(solver="rti").polish and NMPCSettings(solver="sqp").polish
     assert NMPCSettings(solver="rti", qp_polish=True).polish
+
+
+def test_hessian_by_solver() -> None:
+    """The SQP on DAQP defaults to the exact Hessian; RTI (and so the generated C), the OSQP
+    path and IPOPT's settings to Gauss-Newton (IPOPT has its own)."""
+    assert NMPCSettings(solver="sqp").exact_hessian
+    assert not NMPCSettings(solver="sqp", hessian="gauss-newton").exact_hessian
+    assert not NMPCSettings(solver="sqp", qp_solver="osqp").exact_hessian
+    assert not NMPCSettings().exact_hessian and NMPCSettings(hessian="exact").exact_hessian
+    assert not NMPCSettings(solver="ipopt").exact_hessian
 
 
 def test_auto_substeps() -> None:

@@ -1,10 +1,23 @@
-"""The Gauss-Newton SQP converges to the NLP's optimum: on the closed-loop problems of
-``bench/nmpc.py`` (N = 20, a straight glide into a 3 deg/s turn in a 1.1 m/s wind) it stops
-SOLVED, with both residuals below the tolerance, at IPOPT's solution (exact Hessian, the same
-NLP). With the earlier filter line search it cycled between two iterates to its 50-iteration
-limit there, 0.09 off IPOPT's first input."""
+"""The SQP converges to the NLP's optimum, and the RTI contracts toward it.
+
+On the closed-loop problems of ``bench/nmpc.py`` (N = 20, a straight glide into a 3 deg/s turn
+in a 1.1 m/s wind) the SQP with the exact Hessian of the Lagrangian (``hessian="exact"``, the
+default of ``solver="sqp"``) stops SOLVED within the issue's 20 iterations (Newton's quadratic
+convergence: 3-5 on these problems), both residuals below 1e-6, at IPOPT's solution (exact
+Hessian, the same NLP). The Gauss-Newton SQP took 14-38 iterations there and stopped at its
+50-iteration limit from the seventh problem on.
+
+Why: Gauss-Newton drops the curvature of the dynamics weighted by their multipliers (that of
+the residuals is small), and the full-step Gauss-Newton iteration (what RTI repeats) then
+contracts at the spectral radius of ``I - G^{-1} E`` on the free inputs (``G``, ``E`` the
+condensed Gauss-Newton and exact Hessians at the optimum, :func:`gauss_newton_rate`): 0.90 on
+the last of the problems, 1.11 on the first, where the RTI on the frozen problem cannot
+converge. The exact-Hessian RTI converges on both.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
@@ -12,13 +25,17 @@ import pytest
 from mpc_parafoil.analysis.trim import trim
 from mpc_parafoil.control.base import SolveStatus
 from mpc_parafoil.control.nmpc import NMPCSettings, NonlinearMPC
+from mpc_parafoil.control.nmpc_exact import gauss_newton_rate
 from mpc_parafoil.model import ParafoilModel
 from mpc_parafoil.model.integrators import rk4_step
 
-DT, N, STEPS = 0.25, 20, 4
+DT, N, STEPS = 0.25, 20, 12
 WIND = np.array([1.0, 0.5, 0.0])
 TURN_RATE = np.deg2rad(3.0)
 FIRST_INPUT_TOL = 1e-3  # the issue's bound on the SQP's first input against IPOPT's
+SQP_ITER_MAX = 20  # the issue's bound on the SQP's iterations
+KKT_TOL = 1e-6  # the issue's bound on both residuals
+RTI_CALLS = 60
 
 
 def _reference(speed: float, sink: float, t0: float) -> tuple[np.ndarray, np.ndarray]:
@@ -33,26 +50,82 @@ def _reference(speed: float, sink: float, t0: float) -> tuple[np.ndarray, np.nda
     return np.vstack([pn + WIND[0] * t, pe + WIND[1] * t, 500.0 - sink * t]), course
 
 
-@pytest.mark.slow
-def test_sqp_converges_to_ipopt_on_the_bench_sequence(rigid6: ParafoilModel) -> None:
+@pytest.fixture(scope="module")
+def problems(rigid6: ParafoilModel) -> list[tuple[np.ndarray, ...]]:
+    """``bench/nmpc.py``'s sequence: the closed loop of the default RTI, recorded."""
     tp = trim(rigid6, 0.5)
     plant = rk4_step(rigid6, 13)
     rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N))
-    sqp = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp"))
-    ipopt = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="ipopt"))
     x = np.asarray(tp.x, dtype=float).copy()
     x[2], x[5] = 500.0, 0.1
     u = np.array([0.5, 0.0])
+    out = []
     for k in range(STEPS):
         ref, course = _reference(tp.horizontal_speed, tp.sink_rate, k * DT)
-        rs = sqp.solve(x, ref, course, WIND, u)
-        ri = ipopt.solve(x, ref, course, WIND, u)
-        assert ri.status is SolveStatus.SOLVED
-        assert rs.status is SolveStatus.SOLVED, f"step {k}: {rs.status} after {rs.iterations}"
-        assert rs.iterations < sqp.settings.max_iter
-        assert rs.primal_residual <= sqp.settings.kkt_tol
-        assert rs.dual_residual <= sqp.settings.kkt_tol
-        assert np.max(np.abs(rs.u - ri.u)) <= FIRST_INPUT_TOL, f"step {k}"
-        assert rs.cost <= ri.cost + 1e-4  # the same optimum, not another local one
+        out.append((x.copy(), ref, course, WIND, u.copy()))
         u = rti.solve(x, ref, course, WIND, u).u
         x = np.asarray(plant(x, u, WIND, DT), dtype=float).ravel()
+    return out
+
+
+@pytest.fixture(scope="module")
+def sqp(rigid6: ParafoilModel) -> NonlinearMPC:
+    return NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp"))
+
+
+@pytest.mark.slow
+def test_sqp_converges_to_ipopt_on_the_bench_sequence(rigid6, problems, sqp) -> None:
+    assert sqp.settings.exact_hessian
+    ipopt = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="ipopt"))
+    sqp.reset()
+    for k, prob in enumerate(problems):
+        rs, ri = sqp.solve(*prob), ipopt.solve(*prob)
+        assert ri.status is SolveStatus.SOLVED
+        assert rs.status is SolveStatus.SOLVED, f"step {k}: {rs.status} after {rs.iterations}"
+        assert rs.iterations <= SQP_ITER_MAX, f"step {k}"
+        assert rs.primal_residual <= KKT_TOL and rs.dual_residual <= KKT_TOL, f"step {k}"
+        assert np.max(np.abs(rs.u - ri.u)) <= FIRST_INPUT_TOL, f"step {k}"
+        assert rs.cost <= ri.cost + 1e-4  # the same optimum, not another local one
+
+
+def _rti_errors(mpc: NonlinearMPC, prob: tuple[np.ndarray, ...], w_opt: np.ndarray,
+                calls: int) -> np.ndarray:
+    """``|w - w*|_inf`` after each of ``calls`` RTI iterations on the frozen problem, from
+    the cold rollout (``max_iter = 1``: the cold start is one iteration too)."""
+    mpc.reset()
+    errors = []
+    for _ in range(calls):
+        r = mpc.solve(*prob, shift=False)
+        assert r.fallback.value == "none"
+        errors.append(float(np.max(np.abs(mpc._w - w_opt))))
+    return np.array(errors)
+
+
+def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, sqp) -> None:
+    """RTI from the SQP's start on a frozen problem: where the Gauss-Newton rate at the
+    optimum is below 1 (the last problem) its distance to the optimum falls geometrically at
+    that rate (a linear fixed-point iteration near its fixed point); where it is above 1 (the
+    first) it does not converge; the exact-Hessian RTI converges on both (Newton)."""
+    gn = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1))
+    ex = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, hessian="exact"))
+    rates = {}
+    for k in (STEPS - 1, 0):
+        prob = problems[k]
+        sqp.reset()
+        rs = sqp.solve(*prob)
+        assert rs.status is SolveStatus.SOLVED and rs.iterations <= SQP_ITER_MAX
+        assert sqp._w is not None and sqp._exact is not None
+        w_opt = sqp._w.copy()
+        rates[k] = gauss_newton_rate(gn, sqp._exact, w_opt, sqp._params(*prob))
+        e_gn = _rti_errors(gn, prob, w_opt, RTI_CALLS)
+        e_ex = _rti_errors(ex, prob, w_opt, 8)
+        assert e_ex[0] > 1e-2 and e_ex[-1] < 1e-8, f"exact-Hessian RTI, problem {k}: {e_ex}"
+        if k == 0:
+            assert rates[k] > 1.0
+            assert e_gn[-10:].min() > 1e-2, "a rate above 1: no convergence to the optimum"
+        else:
+            assert 0.5 < rates[k] < 1.0
+            assert e_gn[-1] < 0.01 * e_gn[0], f"no contraction: {e_gn}"
+            assert np.all(e_gn[10::10] < e_gn[:-10:10]), "not falling over every 10 calls"
+            observed = math.exp(math.log(e_gn[-1] / e_gn[20]) / (RTI_CALLS - 21))
+            assert abs(observed - rates[k]) < 0.03, (observed, rates[k])

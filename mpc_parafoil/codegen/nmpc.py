@@ -108,6 +108,9 @@ def _check_settings(settings: NMPCSettings) -> None:
     if settings.solver != "rti":
         raise CodegenError(f"NMPCSettings.solver: expected 'rti' for code generation, got "
                            f"{settings.solver!r}")
+    if settings.exact_hessian:
+        raise CodegenError("NMPCSettings.hessian: expected 'gauss-newton' (or None) for code "
+                           "generation, got 'exact'")
 
 
 def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> NonlinearMPC:
@@ -375,7 +378,8 @@ def settings_dict(settings: NMPCSettings) -> dict[str, Any]:
     settings : NMPCSettings
         Controller settings.
     """
-    return {k: getattr(settings, k) for k in settings.__dataclass_fields__}
+    # the generated C is Gauss-Newton only (_check_settings): the manifest omits ``hessian``
+    return {k: getattr(settings, k) for k in settings.__dataclass_fields__ if k != "hessian"}
 
 
 def sample_rows(mpc: NonlinearMPC, n: int = 200, seed: int = 0) -> Array:

@@ -43,9 +43,10 @@ accuracy. The whole linearization is one CasADi Function, compiled to C with
 * ``"sqp"``: steps until ``|d|_inf <= step_tol`` or both residuals ``<= kkt_tol``, each step
   globalized by a backtracking line search on the L1 exact penalty of the infeasibility
   (:mod:`~mpc_parafoil.control.nmpc_solve`); ``MAX_ITER`` when the budget runs out first (a
-  usable iterate, not reported optimal). Gauss-Newton converges linearly on problems with
-  large residuals (references the vehicle cannot follow). The cold start of ``"rti"`` takes
-  full steps, as the generated C does.
+  usable iterate, not reported optimal). Its QP Hessian is by default the Lagrangian's
+  (``hessian="exact"``, :mod:`~mpc_parafoil.control.nmpc_exact`): Gauss-Newton, which leaves
+  out the dynamics' curvature, converges linearly there, or not at all with full steps. The
+  cold start of ``"rti"`` takes full steps, as the generated C does.
 * ``"ipopt"``: ``nlpsol("ipopt")`` with the exact Hessian on the same NLP, as the reference.
 
 Residuals: ``primal_residual`` is ``max |defect|`` of the shooting constraints (initial value
@@ -77,6 +78,7 @@ from mpc_parafoil.control.base import (
     SolveStatus,
     StepResult,
 )
+from mpc_parafoil.control.nmpc_exact import ExactHessian
 from mpc_parafoil.control.nmpc_qp import CondensedQP, condensed_linearization, shift_rows
 from mpc_parafoil.control.nmpc_settings import (
     INTEGRATORS,
@@ -278,7 +280,7 @@ class NonlinearMPC(PathStep, NMPCIterations):
     def _build(self) -> None:
         s, N = self.settings, self.settings.horizon
         F, FJ = self._interval()
-        self._F = F
+        self._F, self._FJ = F, FJ
         ws, ps = ca.SX.sym("w", self.nw), ca.SX.sym("p", self.np_)
         r, l1, c, _ = self._terms(ws, ps)
         f = ca.dot(r, r) + l1
@@ -342,6 +344,8 @@ class NonlinearMPC(PathStep, NMPCIterations):
         self._cqp: CondensedQP | None = None
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
+        elif s.exact_hessian:  # the condensed QP with the Lagrangian's Hessian (nmpc_exact)
+            self._cqp = self._exact = ExactHessian(self)
         elif self._condensed:
             self._cqp = CondensedQP(self._P_sp, Jcv.sparsity(), self._ng, s.qp_max_iter,
                                     self._c_shift)
@@ -408,18 +412,6 @@ class NonlinearMPC(PathStep, NMPCIterations):
                            time_limit=s.time_limit if s.time_limit > 0 else 1e10)
         except Exception as exc:  # OSQP raises its own exception types
             raise SolverError(f"OSQP setup: expected success, got {exc!r}") from exc
-
-    def _build_ipopt(self, w: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, c: ca.MX) -> None:
-        s = self.settings
-        opts: dict[str, Any] = {"print_time": False, "ipopt.print_level": 0,
-                                "ipopt.max_iter": s.max_iter, "ipopt.tol": s.kkt_tol * 1e-2,
-                                "ipopt.acceptable_iter": 0, "ipopt.sb": "yes", "expand": True}
-        if s.time_limit > 0:
-            opts["ipopt.max_wall_time"] = s.time_limit
-        self._ipopt = ca.nlpsol("nmpc_ipopt", "ipopt",
-                                {"x": w, "p": p, "f": f, "g": ca.vertcat(g, c)}, opts)
-        self._lbg = np.concatenate([np.zeros(self._ng), self._cl])
-        self._ubg = np.concatenate([np.zeros(self._ng), self._cu])
 
     # ------------------------------------------------------------------ evaluation
     def _linearize(self, w: Array, p: Array) -> list[Array]:

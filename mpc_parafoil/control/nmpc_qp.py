@@ -63,8 +63,9 @@ CONDENSED_OUTPUTS = ("f", "grad", "g", "c", "Px", "Pc", "qc", "Ac", "lc", "uc", 
 
 def condensed_linearization(name: str, w: ca.MX, p: ca.MX, f: ca.MX, grad: ca.MX, g: ca.MX,
                             c: ca.MX, H: ca.MX, Jc: ca.MX, A: ca.MX, B: ca.MX,
-                            cl: Array, cu: Array, nx: int, nu: int, horizon: int
-                            ) -> ca.Function:
+                            cl: Array, cu: Array, nx: int, nu: int, horizon: int,
+                            extra_inputs: tuple[tuple[str, ca.MX], ...] = (),
+                            extra_outputs: tuple[tuple[str, ca.MX], ...] = ()) -> ca.Function:
     """The linearization with the QP condensed onto ``z = [dU, dS]`` (module docstring).
 
     Parameters
@@ -85,6 +86,10 @@ def condensed_linearization(name: str, w: ca.MX, p: ca.MX, f: ca.MX, grad: ca.MX
         Bounds of ``c`` (infinite where unbounded).
     nx, nu, horizon : int
         Dimensions and the horizon ``N``.
+    extra_inputs, extra_outputs : tuples of (name, MX)
+        More inputs after ``(w, p)`` (symbols the other arguments depend on) and outputs after
+        :data:`CONDENSED_OUTPUTS` (the exact Hessian's multipliers and ``Ax``,
+        :mod:`~mpc_parafoil.control.nmpc_exact`).
 
     Returns
     -------
@@ -118,8 +123,10 @@ def condensed_linearization(name: str, w: ca.MX, p: ca.MX, f: ca.MX, grad: ca.MX
     hi = ca.DM(np.where(np.isfinite(cu), cu, DAQP_INF))
     outs = [f, grad, g, c, H.nz[:], ca.densify(Pc), qc, ca.densify(Ac), lo - c - shift,
             hi - c - shift, ca.densify(T), t]
-    return ca.Function(name, [w, p], [ca.densify(o) for o in outs], ["w", "p"],
-                       list(CONDENSED_OUTPUTS))
+    outs += [o for _, o in extra_outputs]
+    return ca.Function(name, [w, p, *(v for _, v in extra_inputs)],
+                       [ca.densify(o) for o in outs], ["w", "p", *(k for k, _ in extra_inputs)],
+                       [*CONDENSED_OUTPUTS, *(k for k, _ in extra_outputs)])
 
 
 @dataclass(frozen=True)

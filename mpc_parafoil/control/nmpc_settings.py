@@ -107,6 +107,12 @@ class NMPCSettings:
         ``delta_s`` of the input weight's centre and of the safe command.
     solver : {"rti", "sqp", "ipopt"}
         Real-time iteration, SQP to convergence, or IPOPT on the same NLP.
+    hessian : {"gauss-newton", "exact"} or None
+        The SQP's QP Hessian: ``gauss-newton`` ``2 J_r' J_r`` (what RTI and the generated C
+        use), or ``exact``, the Hessian of the Lagrangian with the previous QP's multipliers
+        (:mod:`~mpc_parafoil.control.nmpc_exact`; ``solver="sqp"`` with ``qp_solver="daqp"``
+        only): quadratic instead of linear local convergence. ``None`` (default): ``exact``
+        for ``"sqp"`` on DAQP, else ``gauss-newton`` (IPOPT has its own exact Hessian).
     max_iter : int
         SQP (or IPOPT) iteration budget per call.
     time_limit : float
@@ -160,6 +166,7 @@ class NMPCSettings:
     slack_l2: float = 100.0
     design_brake: float = 0.5
     solver: Solver = "rti"
+    hessian: Literal["gauss-newton", "exact"] | None = None
     max_iter: int = 50
     time_limit: float = 0.0
     kkt_tol: float = 1e-6
@@ -222,6 +229,14 @@ class NMPCSettings:
         if not isinstance(self.qp_solver, str) or self.qp_solver not in ("daqp", "osqp"):
             raise SolverError(f"NMPCSettings.qp_solver: expected 'daqp' or 'osqp', "
                               f"got {short_repr(self.qp_solver)}")
+        if self.hessian is not None and (not isinstance(self.hessian, str) or
+                                         self.hessian not in ("gauss-newton", "exact")):
+            raise SolverError(f"NMPCSettings.hessian: expected 'gauss-newton', 'exact' or "
+                              f"None, got {short_repr(self.hessian)}")
+        if self.hessian == "exact" and (self.solver == "ipopt" or self.qp_solver != "daqp"):
+            raise SolverError(f"NMPCSettings.hessian: expected 'exact' only with solver='sqp' "
+                              f"or 'rti' and qp_solver='daqp', got solver={self.solver!r}, "
+                              f"qp_solver={self.qp_solver!r}")
         if self.qp_polish is not None and not isinstance(self.qp_polish, bool):
             raise SolverError(f"NMPCSettings.qp_polish: expected a bool or None, "
                               f"got {self.qp_polish!r}")
@@ -232,6 +247,14 @@ class NMPCSettings:
     def polish(self) -> bool:
         """Whether OSQP polishes (``qp_polish``, or by the solver when ``None``)."""
         return self.solver != "rti" if self.qp_polish is None else self.qp_polish
+
+    @property
+    def exact_hessian(self) -> bool:
+        """Whether the SQP uses the Lagrangian's exact Hessian (``hessian``, or by the solver
+        when ``None``)."""
+        if self.hessian is None:
+            return self.solver == "sqp" and self.qp_solver == "daqp"
+        return self.hessian == "exact"
 
     @property
     def n_substeps(self) -> int:

@@ -12,6 +12,7 @@ import math
 import time
 from typing import TYPE_CHECKING, Any
 
+import casadi as ca
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
@@ -20,9 +21,9 @@ from mpc_parafoil.control.base import SolveStatus, StepResult, qp_status, shift_
 from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES
 
 if TYPE_CHECKING:
-    import casadi as ca
     import osqp
 
+    from mpc_parafoil.control.nmpc_exact import ExactHessian
     from mpc_parafoil.control.nmpc_qp import CondensedQP
     from mpc_parafoil.control.nmpc_settings import NMPCSettings
 
@@ -44,6 +45,7 @@ class NMPCIterations:
     _y: Array | None
     _plan: Array | None
     _cqp: CondensedQP | None
+    _exact: ExactHessian | None = None
     _qp: osqp.OSQP
     _A_csc: sp.csc_matrix
     _A_sp: ca.Sparsity
@@ -55,6 +57,7 @@ class NMPCIterations:
     _ipopt: Any
     _lbg: Array
     _ubg: Array
+    _ng: int
 
     def _linearize(self, w: Array, p: Array) -> list[Array]:
         raise NotImplementedError
@@ -77,8 +80,9 @@ class NMPCIterations:
         it = 0
         prim = dual = cost = float("nan")
         step = float("inf")
+        exact = self._exact
         for it in range(1, n_it + 1):
-            outs = self._linearize(w, p)
+            outs = self._linearize(w, p) if exact is None else exact.linearize(w, p)
             f = outs[0]
             cost = float(f[0])
             if not all(np.all(np.isfinite(v)) for v in outs):
@@ -157,8 +161,9 @@ class NMPCIterations:
         f, grad, g, c, Px = outs[:5]
         h0 = self._infeasibility(g, c)
         gd = float(grad @ d)
-        if h0 > 0.0:
-            mu = max(mu, 1.1 * (gd + 0.5 * self._hessian_quadratic(Px, d)) / (0.5 * h0))
+        if h0 > 0.0:  # d' P d counts where positive (an exact Hessian: sigma = 1 or 0, 18.36)
+            dPd = max(self._hessian_quadratic(Px, d), 0.0)
+            mu = max(mu, 1.1 * (gd + 0.5 * dPd) / (0.5 * h0))
         phi0, slope = float(f[0]) + mu * h0, gd - mu * h0
         alpha = 1.0
         for _ in range(LS_HALVINGS):
@@ -171,12 +176,24 @@ class NMPCIterations:
     def _hessian_quadratic(self, Px: Array, d: Array) -> float:
         """``d' P d`` of the QP Hessian ``P`` from the nonzeros ``Px`` of its upper triangle."""
         if self._P_csc is None:
-            sp_ = self._P_sp
+            sp_ = self._P_sp if self._exact is None else self._exact.P_sparsity
             self._P_csc = sp.csc_matrix((np.zeros(sp_.nnz()), np.array(sp_.row()),
                                          np.array(sp_.colind())), shape=sp_.shape)
         U = self._P_csc
         U.data[:] = Px
         return float(2.0 * d @ (U @ d) - np.sum(U.diagonal() * d * d))
+
+    def _build_ipopt(self, w: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, c: ca.MX) -> None:
+        s = self.settings
+        opts: dict[str, Any] = {"print_time": False, "ipopt.print_level": 0,
+                                "ipopt.max_iter": s.max_iter, "ipopt.tol": s.kkt_tol * 1e-2,
+                                "ipopt.acceptable_iter": 0, "ipopt.sb": "yes", "expand": True}
+        if s.time_limit > 0:
+            opts["ipopt.max_wall_time"] = s.time_limit
+        self._ipopt = ca.nlpsol("nmpc_ipopt", "ipopt",
+                                {"x": w, "p": p, "f": f, "g": ca.vertcat(g, c)}, opts)
+        self._lbg = np.concatenate([np.zeros(self._ng), self._cl])
+        self._ubg = np.concatenate([np.zeros(self._ng), self._cu])
 
     def _solve_ipopt(self, w: Array, p: Array, t0: float) -> StepResult:
         try:
