@@ -19,8 +19,9 @@ The QP stays the condensed one on DAQP (:mod:`~mpc_parafoil.control.nmpc_qp`), w
 positive definite condensed Hessian ``P_c``. Away from the optimum ``P_c`` may be indefinite;
 a Levenberg shift of the inputs and slacks, ``P + delta diag(0, I)`` (so
 ``P_c + delta I``, with ``delta`` the smallest that puts the least eigenvalue of ``P_c`` at
-``EIG_FLOOR`` times its largest), makes it definite; where ``P_c`` is definite already
-(at the bench's optima) nothing changes and Newton's convergence is kept. The shift is applied
+``EIG_FLOOR`` times its largest), makes it definite where its Cholesky factorization fails;
+where ``P_c`` is definite already (on all of the bench's problems, from their first
+iterations) nothing changes and Newton's convergence is kept. The shift is applied
 to ``Px`` too, so the dual residual and the line search see the Hessian the QP solved with.
 
 The shooting multipliers are not a DAQP output (the condensed QP has no state rows): they
@@ -154,9 +155,13 @@ class ExactHessian(CondensedQP):
                 self.native = None
         self._bufs = [np.zeros(int(self.function.nnz_out(i)))
                       for i in range(self.function.n_out())]
-        A_sp = mpc._A_sp
-        self._A = sp.csc_matrix((np.zeros(A_sp.nnz()), np.array(A_sp.row()),
-                                 np.array(A_sp.colind())), shape=A_sp.shape)
+        # J_{g,x}' and J_{c,x}' with fixed patterns, their values gathered from Ax
+        A_sp, ng = mpc._A_sp, self.ng
+        A = sp.csc_matrix((np.arange(1.0, A_sp.nnz() + 1.0), np.array(A_sp.row()),
+                           np.array(A_sp.colind())), shape=A_sp.shape)
+        self._JgT, self._JcT = A[:ng, :ng].T.tocsc(), A[ng:, :ng].T.tocsc()
+        self._g_at = self._JgT.data.astype(np.intp) - 1
+        self._c_at = self._JcT.data.astype(np.intp) - 1
         self._zdiag = self._diag[self._diag_at >= self.ng]  # Px's diagonal of z = [dU, dS]
         self._lam_shift = np.concatenate([
             np.minimum(np.arange(s.horizon + 1) + 1, s.horizon).repeat(NX) * NX
@@ -184,8 +189,12 @@ class ExactHessian(CondensedQP):
                     for v in self.function(w, p, self.lam)]
         nz = len(outs[6])
         Pc = outs[5].reshape(nz, nz, order="F")
-        ev = np.linalg.eigvalsh(0.5 * (Pc + Pc.T))
-        self.delta = max(0.0, EIG_FLOOR * max(ev[-1], 1.0) - ev[0])
+        self.delta = 0.0
+        try:  # definite (what DAQP factorizes too): no shift, no eigenvalues needed
+            np.linalg.cholesky(Pc)
+        except np.linalg.LinAlgError:
+            ev = np.linalg.eigvalsh(0.5 * (Pc + Pc.T))
+            self.delta = max(0.0, EIG_FLOOR * max(ev[-1], 1.0) - ev[0])
         if self.delta > 0.0:
             outs[5][::nz + 1] += self.delta
             outs[4][self._zdiag] += self.delta
@@ -198,14 +207,14 @@ class ExactHessian(CondensedQP):
         res = super().solve(outs[:-1])
         if res.d is None or res.y is None:
             return res
-        ng = self.ng
-        self._A.data[:] = outs[-1]
-        Jg, Jc = self._A[:ng], self._A[ng:]
+        ng, Ax = self.ng, outs[-1]
+        self._JgT.data[:] = Ax[self._g_at]
+        self._JcT.data[:] = Ax[self._c_at]
         self._P.data[:] = outs[4]
         P, d = self._P, res.d
         Pd = P @ d + P.T @ d - P.diagonal() * d
-        rhs = -(Pd[:ng] + outs[1][:ng] + Jc[:, :ng].T @ res.y)
-        self.lam[:ng] = spla.spsolve(Jg[:, :ng].T.tocsc(), rhs)
+        rhs = -(Pd[:ng] + outs[1][:ng] + self._JcT @ res.y)
+        self.lam[:ng] = spla.spsolve(self._JgT, rhs)
         self.lam[ng:] = res.y
         return res
 
