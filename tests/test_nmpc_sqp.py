@@ -129,3 +129,44 @@ def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, sqp) -> None:
             assert np.all(e_gn[10::10] < e_gn[:-10:10]), "not falling over every 10 calls"
             observed = math.exp(math.log(e_gn[-1] / e_gn[20]) / (RTI_CALLS - 21))
             assert abs(observed - rates[k]) < 0.03, (observed, rates[k])
+
+
+def test_exact_hessian_is_the_derivative_of_the_lagrangian_gradient(rigid6) -> None:
+    """The QP Hessian of ``hessian="exact"`` against central differences of the gradient of
+    the Lagrangian, ``grad f + J_g' lambda + J_c' y``, all from the same linearization, at a
+    perturbed guess with seeded multipliers (a short horizon, CasADi's VM)."""
+    import scipy.sparse as sp
+
+    n = 3
+    mpc = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=n, solver="sqp", compile=False))
+    ex = mpc._exact
+    assert ex is not None
+    tp = trim(rigid6, 0.5)
+    x0 = np.asarray(tp.x, dtype=float).copy()
+    x0[2] = 500.0
+    t = DT * np.arange(1, n + 1)
+    ref = np.vstack([tp.horizontal_speed * t, 2.0 + 0.0 * t, 500.0 - tp.sink_rate * t])
+    p = mpc._params(x0, ref, 0.05 * t, WIND, (0.5, 0.0))
+    rng = np.random.default_rng(19)
+    w = mpc.initial_guess(p, None) + 1e-3 * rng.standard_normal(mpc.nw)
+    lam = rng.standard_normal(len(ex.lam))
+
+    def outs(wv: np.ndarray) -> list[np.ndarray]:
+        return [np.asarray(v, dtype=float).ravel(order="F") for v in ex.function(wv, p, lam)]
+
+    A_sp, P_sp = mpc.problem.jacobian_sparsity, ex.P_sparsity
+    A = sp.csc_matrix((np.zeros(A_sp.nnz()), np.array(A_sp.row()), np.array(A_sp.colind())),
+                      shape=A_sp.shape)
+
+    def lagrangian_gradient(wv: np.ndarray) -> np.ndarray:
+        o = outs(wv)
+        A.data[:] = o[-1]
+        return o[1] + A.T @ lam
+
+    U = sp.csc_matrix((outs(w)[4], np.array(P_sp.row()), np.array(P_sp.colind())),
+                      shape=P_sp.shape).toarray()
+    H = U + U.T - np.diag(np.diag(U))
+    h = 1e-6
+    fd = np.column_stack([(lagrangian_gradient(w + h * e) - lagrangian_gradient(w - h * e))
+                          / (2 * h) for e in np.eye(mpc.nw)])
+    np.testing.assert_allclose(H, 0.5 * (fd + fd.T), atol=1e-5 * max(1.0, np.abs(fd).max()))
