@@ -210,8 +210,10 @@ POLE = Spec(PolePlacementSettings, SolverError, {
 
 NMPC = Spec(NMPCSettings, SolverError, {
     "dt": pos(2.0), "horizon": integer(1, 200),
-    "substeps": Field(st.one_of(st.just(0), st.integers(10, 100)), _NOT_AN_INT,
-                      st.one_of(st.integers(-100, -1), st.integers(1, 9))),
+    # any count >= 0 is a valid setting (the controller checks it against the model's RK4
+    # stability limit, not the settings)
+    "substeps": Field(st.one_of(st.just(0), st.integers(1, 100)), _NOT_AN_INT,
+                      st.integers(-100, -1)),
     "integrator": choice("rk4", "radau2", "radau3"),
     "integrator_steps": integer(1, 10**8), "newton_iterations": integer(1, 10**8),
     "q_along": nonneg(), "q_cross": nonneg(), "q_alt": nonneg(), "q_heading": nonneg(),
@@ -231,8 +233,8 @@ NMPC = Spec(NMPCSettings, SolverError, {
                          lambda s: s not in ("gauss-newton", "exact")), st.integers(),
                          st.lists(st.just("exact"), min_size=1, max_size=2)),
                      extra={"solver": "sqp"}),
-    "max_iter": integer(1, 10**4), "time_limit": nonneg(), "kkt_tol": pos(1.0),
-    "step_tol": pos(1.0), "qp_max_iter": integer(1, 10**6), "qp_eps": pos(1.0),
+    "max_iter": integer(1, 10**8), "time_limit": nonneg(), "kkt_tol": pos(1.0),
+    "step_tol": pos(1.0), "qp_max_iter": integer(1, 10**8), "qp_eps": pos(1.0),
     "qp_solver": choice("daqp", "osqp"),
     "qp_polish": Field(st.one_of(st.none(), st.booleans()),
                        st.one_of(st.text(max_size=3), st.integers(0, 1), st.floats())),

@@ -187,8 +187,11 @@ def test_condensed_qp_matches_the_sparse_qp(rigid6: ParafoilModel, glide: TrimPo
     x0[3] = 0.3
     out = {}
     for qp in ("daqp", "osqp"):
+        # the same (Gauss-Newton) QP on both: the SQP on DAQP defaults to the exact Hessian,
+        # which the OSQP path does not have
         c = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp", max_iter=1,
-                                              qp_solver=qp, qp_eps=1e-10, qp_polish=True))
+                                              qp_solver=qp, qp_eps=1e-10, qp_polish=True,
+                                              hessian="gauss-newton"))
         out[qp] = c.solve(x0, ref, hd, (2.0, -1.0, 0.0), (0.5, 0.1))
     a, b = out["daqp"], out["osqp"]
     assert a.fallback is Fallback.NONE and b.fallback is Fallback.NONE
