@@ -13,8 +13,9 @@ sequence is then replayed by every method, in order (RTI and SQP warm-started fr
 shifted previous solution, IPOPT from its own too, on the first ``ipopt_steps`` problems only: it
 takes about a second per solve). ``rti`` is the default controller (the QP condensed onto
 DAQP), ``rti_osqp`` the same with the sparse QP on OSQP (what the generated C runs),
-``rti_exact`` the RTI with the exact Hessian of the Lagrangian (``hessian="exact"``, not the
-default); ``sqp`` (exact Hessian, its default) and ``sqp_gn`` (Gauss-Newton) iterate to
+``rti_exact`` and ``rti_euler`` the RTI with the exact Hessian of the Lagrangian and with
+Gauss-Newton plus the dynamics' curvature by an Euler step (``hessian="exact"``, ``"euler"``;
+not the default); ``sqp`` (exact Hessian, its default) and ``sqp_gn`` (Gauss-Newton) iterate to
 convergence. Where do-mpc imports (``pip install -e '.[compare]'``), ``do_mpc`` solves the same
 OCP on orthogonal collocation with IPOPT (``bench/nmpc_dompc.py``), else it is skipped with a
 note. Repeats are interleaved, the method order rotated; times are the median and 99th
@@ -49,12 +50,13 @@ WIND = np.array([1.0, 0.5, 0.0])
 TURN_RATE = np.deg2rad(3.0)
 TARGET_MS = 5.0  # RTI step, N = 20, median, in Python
 RATIO_TARGET = 20.0  # do-mpc's step over the RTI's, median, N = 20 (issue 19)
-METHODS = ("rti", "rti_osqp", "rti_exact", "sqp", "sqp_gn", "ipopt")
+METHODS = ("rti", "rti_osqp", "rti_exact", "rti_euler", "sqp", "sqp_gn", "ipopt")
 # method -> NMPCSettings overrides ("rti_osqp": the sparse QP on OSQP, as the generated C runs;
-# "sqp": the exact Hessian, its default; "sqp_gn" and "rti_exact" the other Hessians)
+# "sqp": the exact Hessian, its default; "sqp_gn", "rti_exact", "rti_euler" other Hessians)
 SETTINGS: dict[str, dict[str, Any]] = {
     "rti": {"solver": "rti"}, "rti_osqp": {"solver": "rti", "qp_solver": "osqp"},
-    "rti_exact": {"solver": "rti", "hessian": "exact"}, "sqp": {"solver": "sqp"},
+    "rti_exact": {"solver": "rti", "hessian": "exact"},
+    "rti_euler": {"solver": "rti", "hessian": "euler"}, "sqp": {"solver": "sqp"},
     "sqp_gn": {"solver": "sqp", "hessian": "gauss-newton"}, "ipopt": {"solver": "ipopt"}}
 
 

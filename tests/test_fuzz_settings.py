@@ -227,10 +227,10 @@ NMPC = Spec(NMPCSettings, SolverError, {
                    st.one_of(_below(0.0, inclusive=True), _above(math.pi / 2, inclusive=True))),
     "v_min": nonneg(), "slack_l1": nonneg(), "slack_l2": pos(),
     "design_brake": unit(), "solver": choice("rti", "sqp", "ipopt"),
-    # None (by the solver) or either Hessian; "exact" with OSQP is out of range
-    "hessian": Field(st.sampled_from([None, "gauss-newton", "exact"]),
+    # None (by the solver) or a Hessian
+    "hessian": Field(st.sampled_from([None, "gauss-newton", "exact", "euler"]),
                      st.one_of(st.text(max_size=10).filter(
-                         lambda s: s not in ("gauss-newton", "exact")), st.integers(),
+                         lambda s: s not in ("gauss-newton", "exact", "euler")), st.integers(),
                          st.lists(st.just("exact"), min_size=1, max_size=2)),
                      extra={"solver": "sqp"}),
     "max_iter": integer(1, 10**8), "time_limit": nonneg(), "kkt_tol": pos(1.0),

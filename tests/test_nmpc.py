@@ -247,7 +247,7 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"terminal_weight": True}, r"NMPCSettings\.terminal_weight: expected"),
     ({"qp_polish": 1}, r"NMPCSettings\.qp_polish: expected a bool or None"),
     ({"heading_error": "track"}, r"NMPCSettings\.heading_error: expected 'course' or"),
-    ({"hessian": "newton"}, r"NMPCSettings\.hessian: expected 'gauss-newton', 'exact'"),
+    ({"hessian": "newton"}, r"NMPCSettings\.hessian: expected one of"),
     ({"hessian": "exact", "solver": "ipopt"}, r"NMPCSettings\.hessian: expected 'exact' only"),
     ({"hessian": "exact", "solver": "sqp", "qp_solver": "osqp"},
      r"NMPCSettings\.hessian: expected 'exact' only"),
@@ -274,6 +274,10 @@ def test_hessian_by_solver() -> None:
     assert not NMPCSettings(solver="sqp", qp_solver="osqp").exact_hessian
     assert not NMPCSettings().exact_hessian and NMPCSettings(hessian="exact").exact_hessian
     assert not NMPCSettings(solver="ipopt").exact_hessian
+    assert NMPCSettings().resolved_hessian == "gauss-newton"
+    assert NMPCSettings(hessian="euler").resolved_hessian == "euler"
+    with pytest.raises(SolverError, match=r"NMPCSettings\.hessian: expected 'euler' only"):
+        NMPCSettings(hessian="euler", qp_solver="osqp")
 
 
 def test_auto_substeps() -> None:

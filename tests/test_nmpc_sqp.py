@@ -12,7 +12,8 @@ the residuals is small), and the full-step Gauss-Newton iteration (what RTI repe
 contracts at the spectral radius of ``I - G^{-1} E`` on the free inputs (``G``, ``E`` the
 condensed Gauss-Newton and exact Hessians at the optimum, :func:`gauss_newton_rate`): 0.90 on
 the last of the problems, 1.11 on the first, where the RTI on the frozen problem cannot
-converge. The exact-Hessian RTI converges on both.
+converge. The exact-Hessian RTI converges on both, and so does the RTI with Gauss-Newton plus
+the dynamics' curvature by one Euler step per interval (``hessian="euler"``).
 """
 
 from __future__ import annotations
@@ -108,6 +109,7 @@ def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, sqp) -> None:
     first) it does not converge; the exact-Hessian RTI converges on both (Newton)."""
     gn = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1))
     ex = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, hessian="exact"))
+    eu = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, hessian="euler"))
     rates = {}
     for k in (STEPS - 1, 0):
         prob = problems[k]
@@ -120,6 +122,10 @@ def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, sqp) -> None:
         e_gn = _rti_errors(gn, prob, w_opt, RTI_CALLS)
         e_ex = _rti_errors(ex, prob, w_opt, 8)
         assert e_ex[0] > 1e-2 and e_ex[-1] < 1e-8, f"exact-Hessian RTI, problem {k}: {e_ex}"
+        # the Euler curvature: linear, at a local rate of 0.16-0.18 on these problems (the
+        # Gauss-Newton rate's computation with its Hessian, docs/controllers.md): 1e-5 in 8
+        e_eu = _rti_errors(eu, prob, w_opt, 8)
+        assert e_eu[-1] < 1e-5 * e_eu[0], f"Euler-curvature RTI, problem {k}: {e_eu}"
         if k == 0:
             assert rates[k] > 1.0
             assert e_gn[-10:].min() > 1e-2, "a rate above 1: no convergence to the optimum"

@@ -108,9 +108,9 @@ def _check_settings(settings: NMPCSettings) -> None:
     if settings.solver != "rti":
         raise CodegenError(f"NMPCSettings.solver: expected 'rti' for code generation, got "
                            f"{settings.solver!r}")
-    if settings.exact_hessian:
-        raise CodegenError("NMPCSettings.hessian: expected 'gauss-newton' (or None) for code "
-                           "generation, got 'exact'")
+    if settings.resolved_hessian != "gauss-newton":
+        raise CodegenError(f"NMPCSettings.hessian: expected 'gauss-newton' (or None) for code "
+                           f"generation, got {settings.resolved_hessian!r}")
 
 
 def python_twin(model: ParafoilModel, settings: NMPCSettings | None = None) -> NonlinearMPC:

@@ -344,7 +344,7 @@ class NonlinearMPC(PathStep, NMPCIterations):
         self._cqp: CondensedQP | None = None
         if s.solver == "ipopt":
             self._build_ipopt(w, p, fv, defects(w, p), cv)
-        elif s.exact_hessian:  # the condensed QP with the Lagrangian's Hessian (nmpc_exact)
+        elif s.resolved_hessian != "gauss-newton":  # the Lagrangian's Hessian (nmpc_exact)
             self._cqp = self._exact = ExactHessian(self)
         elif self._condensed:
             self._cqp = CondensedQP(self._P_sp, Jcv.sparsity(), self._ng, s.qp_max_iter,

@@ -46,8 +46,8 @@ from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES
 if TYPE_CHECKING:
     from mpc_parafoil.control.nmpc import NonlinearMPC
 
-__all__ = ["EIG_FLOOR", "ExactHessian", "exact_linearization", "gauss_newton_rate",
-           "interval_hessian"]
+__all__ = ["EIG_FLOOR", "ExactHessian", "euler_hessian", "exact_linearization",
+           "gauss_newton_rate", "interval_hessian"]
 
 Array = npt.NDArray[np.float64]
 NX, NU = len(STATE_NAMES), len(INPUT_NAMES)
@@ -69,12 +69,29 @@ def interval_hessian(F: ca.Function) -> ca.Function:
     return ca.Function("nmpc_interval_hessian", [xu, wd, lam], [ca.triu(H)])
 
 
-def _dynamics_hessian(F: ca.Function, X: ca.MX, U: ca.MX, wind: ca.MX, lam: ca.MX, nw: int,
+def euler_hessian(f: ca.Function, dt: float) -> ca.Function:
+    """``(xu, wind, lam) -> triu(dt d^2 (lam' f(x, u, wind)) / d(x, u)^2)``: the interval's
+    curvature by one Euler step from its start (``hessian="euler"``), from the model's
+    ``dynamics`` ``f`` alone (no second derivatives through the RK4 sub-steps).
+
+    Parameters
+    ----------
+    f : casadi.Function
+        The model's ``dynamics(x, u, wind) -> xdot``.
+    dt : float
+        The interval, s.
+    """
+    xu, wd, lam = ca.SX.sym("xu", NX + NU), ca.SX.sym("wind", 3), ca.SX.sym("lam", NX)
+    H, _ = ca.hessian(dt * ca.dot(lam, f(xu[:NX], xu[NX:], wd)), xu)
+    return ca.Function("nmpc_euler_hessian", [xu, wd, lam], [ca.triu(H)])
+
+
+def _dynamics_hessian(HF: ca.Function, X: ca.MX, U: ca.MX, wind: ca.MX, lam: ca.MX, nw: int,
                       horizon: int) -> ca.MX:
-    """Upper triangle of ``sum_k lam_{k+1}' d^2 F(x_k, u_k)`` in all of ``w`` (nw x nw)."""
+    """Upper triangle of ``sum_k HF(x_k, u_k, wind, lam_{k+1})`` in all of ``w`` (nw x nw)."""
     N = horizon
-    Hs = interval_hessian(F).map(N)(ca.vertcat(X[:, :N], U), ca.repmat(wind, 1, N),
-                                    ca.reshape(lam[NX:NX * (N + 1)], NX, N))
+    Hs = HF.map(N)(ca.vertcat(X[:, :N], U), ca.repmat(wind, 1, N),
+                   ca.reshape(lam[NX:NX * (N + 1)], NX, N))
     blocks = ca.horzsplit(Hs, NX + NU)
     Hxx = ca.diagcat(*[b[:NX, :NX] for b in blocks], ca.MX(NX, NX))
     Hxu = ca.diagcat(*[b[:NX, NX:] for b in blocks])
@@ -101,28 +118,32 @@ def exact_linearization(mpc: NonlinearMPC) -> tuple[ca.Function, ca.Sparsity, ca
     (the nonzeros of ``[J_g; J_c]`` in ``mpc.problem.jacobian_sparsity``), with ``lam`` the
     multipliers ``[lambda (nx (N + 1)), y (n_c)]``; the pattern of the upper triangle whose
     nonzeros are ``Px``, and that of ``J_c``."""
-    N, nw, ng = mpc.settings.horizon, mpc.nw, NX * (mpc.settings.horizon + 1)
+    s = mpc.settings
+    N, nw, ng = s.horizon, mpc.nw, NX * (s.horizon + 1)
     ws, ps = ca.SX.sym("w", nw), ca.SX.sym("p", mpc.np_)
     r, l1, c, _ = mpc._terms(ws, ps)
     ys = ca.SX.sym("y", c.shape[0])
     f = ca.dot(r, r) + l1
+    euler = s.resolved_hessian == "euler"  # Gauss-Newton for the cost, Euler for the dynamics
+    Jr = ca.jacobian(r, ws)
+    Hf = 2.0 * ca.mtimes(Jr.T, Jr) if euler else ca.hessian(f + ca.dot(ys, c), ws)[0]
     terms = ca.Function("nmpc_terms_exact", [ws, ps, ys],
-                        [f, ca.gradient(f, ws),
-                         ca.triu(ca.hessian(f + ca.dot(ys, c), ws)[0]) + REG * ca.SX.eye(nw),
-                         c, ca.jacobian(c, ws)])
+                        [f, ca.gradient(f, ws), ca.triu(Hf) + REG * ca.SX.eye(nw), c,
+                         ca.jacobian(c, ws)])
+    HF = euler_hessian(mpc.model.dynamics, s.dt) if euler else interval_hessian(mpc._F)
     w, p, lam = ca.MX.sym("w", nw), ca.MX.sym("p", mpc.np_), ca.MX.sym("lam", ng + c.shape[0])
     X, U, _ = mpc._split(w)
     x0, _, _, _, wind, _, _ = mpc._split_p(p)
     xf, A, B = mpc._FJ.map(N)(X[:, :N], U, ca.repmat(wind, 1, N))
     g = ca.vertcat(X[:, 0] - x0, ca.vec(xf - X[:, 1:]))
     fv, gradv, Hv, cv, Jcv = terms(w, p, lam[ng:])
-    H = Hv + _dynamics_hessian(mpc._F, X, U, wind, lam[:ng], nw, N)
+    H = Hv + _dynamics_hessian(HF, X, U, wind, lam[:ng], nw, N)
     Aqp = ca.vertcat(_shooting_jacobian(A, B, N, 2 * N), Jcv)
     if Aqp.sparsity() != mpc._A_sp:
         Aqp = ca.project(Aqp, mpc._A_sp)
-    fun = condensed_linearization("nmpc_linearize_exact", w, p, fv, gradv, g, cv, H, Jcv, A,
-                                  B, mpc._cl, mpc._cu, NX, NU, N, (("lam", lam),),
-                                  (("Ax", Aqp.nz[:]),))
+    name = "nmpc_linearize_" + ("euler" if euler else "exact")
+    fun = condensed_linearization(name, w, p, fv, gradv, g, cv, H, Jcv, A, B, mpc._cl, mpc._cu,
+                                  NX, NU, N, (("lam", lam),), (("Ax", Aqp.nz[:]),))
     return fun, H.sparsity(), Jcv.sparsity()
 
 

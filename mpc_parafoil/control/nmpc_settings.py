@@ -17,7 +17,8 @@ from mpc_parafoil.analysis.stiffness import StepLimit
 from mpc_parafoil.errors import SolverError
 from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES
 
-__all__ = ["INTEGRATORS", "PARAMETERS", "NMPCSettings", "parameter_layout", "stable_substeps"]
+__all__ = ["HESSIANS", "INTEGRATORS", "PARAMETERS", "NMPCSettings", "parameter_layout",
+           "stable_substeps"]
 
 NX, NU = len(STATE_NAMES), len(INPUT_NAMES)
 MAX_HORIZON = 200  # intervals (50 s at 0.25 s): the condensing is O(N^2), the codegen larger
@@ -27,6 +28,7 @@ AUTO_SUBSTEP = 0.0625  # s: sub-step when substeps = 0 (automatic), unless the m
 AUTO_MARGIN = 0.85  # automatic sub-steps: at most this fraction of the model's RK4 stability limit
 Solver = Literal["rti", "sqp", "ipopt"]
 INTEGRATORS: dict[str, int] = {"rk4": 0, "radau2": 2, "radau3": 3}  # name: collocation stages
+HESSIANS = ("gauss-newton", "exact", "euler")  # the QP Hessians of SQP and RTI
 
 PARAMETERS = ("x0", "ref_positions", "ref_headings", "ref_tracks", "wind", "u_prev", "ds_ref")
 """Blocks of the parameter vector ``p``, in order."""
@@ -107,12 +109,15 @@ class NMPCSettings:
         ``delta_s`` of the input weight's centre and of the safe command.
     solver : {"rti", "sqp", "ipopt"}
         Real-time iteration, SQP to convergence, or IPOPT on the same NLP.
-    hessian : {"gauss-newton", "exact"} or None
-        The SQP's QP Hessian: ``gauss-newton`` ``2 J_r' J_r`` (what RTI and the generated C
-        use), or ``exact``, the Hessian of the Lagrangian with the previous QP's multipliers
-        (:mod:`~mpc_parafoil.control.nmpc_exact`; ``solver="sqp"`` with ``qp_solver="daqp"``
-        only): quadratic instead of linear local convergence. ``None`` (default): ``exact``
-        for ``"sqp"`` on DAQP, else ``gauss-newton`` (IPOPT has its own exact Hessian).
+    hessian : {"gauss-newton", "exact", "euler"} or None
+        The QP Hessian of SQP and RTI: ``gauss-newton`` ``2 J_r' J_r`` (what the generated C
+        uses); ``exact``, the Hessian of the Lagrangian with the previous QP's multipliers
+        (:mod:`~mpc_parafoil.control.nmpc_exact`): quadratic instead of linear local
+        convergence; ``euler``, Gauss-Newton plus the dynamics' curvature by one Euler step
+        per interval, weighted by the multipliers (cheaper, a local rate of 0.16-0.18 on
+        ``bench/nmpc.py``'s problems where Gauss-Newton's is 0.90-1.11). The last two with
+        ``qp_solver="daqp"`` only, not for the generated C. ``None`` (default): ``exact`` for
+        ``"sqp"`` on DAQP, else ``gauss-newton`` (IPOPT has its own exact Hessian).
     max_iter : int
         SQP (or IPOPT) iteration budget per call.
     time_limit : float
@@ -166,7 +171,7 @@ class NMPCSettings:
     slack_l2: float = 100.0
     design_brake: float = 0.5
     solver: Solver = "rti"
-    hessian: Literal["gauss-newton", "exact"] | None = None
+    hessian: Literal["gauss-newton", "exact", "euler"] | None = None
     max_iter: int = 50
     time_limit: float = 0.0
     kkt_tol: float = 1e-6
@@ -230,13 +235,13 @@ class NMPCSettings:
             raise SolverError(f"NMPCSettings.qp_solver: expected 'daqp' or 'osqp', "
                               f"got {short_repr(self.qp_solver)}")
         if self.hessian is not None and (not isinstance(self.hessian, str) or
-                                         self.hessian not in ("gauss-newton", "exact")):
-            raise SolverError(f"NMPCSettings.hessian: expected 'gauss-newton', 'exact' or "
+                                         self.hessian not in HESSIANS):
+            raise SolverError(f"NMPCSettings.hessian: expected one of {list(HESSIANS)} or "
                               f"None, got {short_repr(self.hessian)}")
-        if self.hessian == "exact" and (self.solver == "ipopt" or self.qp_solver != "daqp"):
-            raise SolverError(f"NMPCSettings.hessian: expected 'exact' only with solver='sqp' "
-                              f"or 'rti' and qp_solver='daqp', got solver={self.solver!r}, "
-                              f"qp_solver={self.qp_solver!r}")
+        if self.hessian in HESSIANS[1:] and (self.solver == "ipopt" or self.qp_solver != "daqp"):
+            raise SolverError(f"NMPCSettings.hessian: expected {self.hessian!r} only with "
+                              f"solver='sqp' or 'rti' and qp_solver='daqp', got "
+                              f"solver={self.solver!r}, qp_solver={self.qp_solver!r}")
         if self.qp_polish is not None and not isinstance(self.qp_polish, bool):
             raise SolverError(f"NMPCSettings.qp_polish: expected a bool or None, "
                               f"got {self.qp_polish!r}")
@@ -249,12 +254,16 @@ class NMPCSettings:
         return self.solver != "rti" if self.qp_polish is None else self.qp_polish
 
     @property
-    def exact_hessian(self) -> bool:
-        """Whether the SQP uses the Lagrangian's exact Hessian (``hessian``, or by the solver
-        when ``None``)."""
+    def resolved_hessian(self) -> str:
+        """The QP Hessian in use: ``hessian``, or by the solver when ``None``."""
         if self.hessian is None:
-            return self.solver == "sqp" and self.qp_solver == "daqp"
-        return self.hessian == "exact"
+            return "exact" if self.solver == "sqp" and self.qp_solver == "daqp" else HESSIANS[0]
+        return self.hessian
+
+    @property
+    def exact_hessian(self) -> bool:
+        """Whether the SQP uses the Lagrangian's exact Hessian (:attr:`resolved_hessian`)."""
+        return self.resolved_hessian == "exact"
 
     @property
     def n_substeps(self) -> int:
