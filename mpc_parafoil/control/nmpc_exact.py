@@ -24,6 +24,12 @@ where ``P_c`` is definite already (on all of the bench's problems, from their fi
 iterations) nothing changes and Newton's convergence is kept. The shift is applied
 to ``Px`` too, so the dual residual and the line search see the Hessian the QP solved with.
 
+``hessian="euler"`` keeps Gauss-Newton for the cost and replaces the interval's second
+derivatives by one Euler step's, ``dt lambda_{k+1}' d^2 f(x_k, u_k)`` with ``f`` the model's
+``dynamics`` (:func:`euler_hessian`: no second derivatives through the RK4 sub-steps, a cheaper
+linearization): a linear local rate of 0.16-0.18 on the bench's problems, enough for an RTI
+that contracts where the Gauss-Newton one does not.
+
 The shooting multipliers are not a DAQP output (the condensed QP has no state rows): they
 follow from the state rows of the full QP's stationarity, ``J_{g,x}^T lambda =
 -(P d + grad + J_c^T y)_x``, a square, triangular system (``J_{g,x}`` is block lower
