@@ -176,3 +176,31 @@ def test_exact_hessian_is_the_derivative_of_the_lagrangian_gradient(rigid6) -> N
     fd = np.column_stack([(lagrangian_gradient(w + h * e) - lagrangian_gradient(w - h * e))
                           / (2 * h) for e in np.eye(mpc.nw)])
     np.testing.assert_allclose(H, 0.5 * (fd + fd.T), atol=1e-5 * max(1.0, np.abs(fd).max()))
+
+
+def test_indefinite_condensed_hessian_gets_the_levenberg_shift(rigid6) -> None:
+    """A condensed Hessian made indefinite on purpose (its inputs' and slacks' diagonal
+    lowered, in ``P_c`` and ``Px`` alike): DAQP's factorization refuses it, the shift makes it
+    definite (least eigenvalue ``EIG_FLOOR`` times the larger of the largest and 1) and the QP
+    solves."""
+    from mpc_parafoil.control.nmpc_exact import EIG_FLOOR
+
+    n = 3
+    mpc = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=n, solver="sqp", compile=False))
+    ex = mpc._exact
+    assert ex is not None
+    tp = trim(rigid6, 0.5)
+    x0 = np.asarray(tp.x, dtype=float).copy()
+    t = DT * np.arange(1, n + 1)
+    ref = np.vstack([tp.horizontal_speed * t, 0.0 * t, -tp.sink_rate * t])
+    p = mpc._params(x0, ref, 0.0 * t, WIND, (0.5, 0.0))
+    outs = ex.linearize(mpc.initial_guess(p, None), p)
+    nz = len(outs[6])
+    Pc = outs[5].reshape(nz, nz, order="F")
+    drop = np.linalg.eigvalsh(Pc)[-1] + 1.0  # below zero on the whole diagonal
+    outs[5][::nz + 1] -= drop
+    outs[4][ex._zdiag] -= drop
+    res = ex.solve(outs)
+    assert res.status is SolveStatus.SOLVED and ex.delta > 0.0
+    ev = np.linalg.eigvalsh(outs[5].reshape(nz, nz, order="F"))
+    assert ev[0] >= 0.99 * EIG_FLOOR  # EIG_FLOOR times the largest before, here below 1

@@ -19,8 +19,8 @@ The QP stays the condensed one on DAQP (:mod:`~mpc_parafoil.control.nmpc_qp`), w
 positive definite condensed Hessian ``P_c``. Away from the optimum ``P_c`` may be indefinite;
 a Levenberg shift of the inputs and slacks, ``P + delta diag(0, I)`` (so
 ``P_c + delta I``, with ``delta`` the smallest that puts the least eigenvalue of ``P_c`` at
-``EIG_FLOOR`` times its largest), makes it definite where its Cholesky factorization fails;
-where ``P_c`` is definite already (on all of the bench's problems, from their first
+``EIG_FLOOR`` times the larger of its largest and 1), makes it definite where DAQP's Cholesky factorization of it
+fails; where ``P_c`` is definite already (on all of the bench's problems, from their first
 iterations) nothing changes and Newton's convergence is kept. The shift is applied
 to ``Px`` too, so the dual residual and the line search see the Hessian the QP solved with.
 
@@ -58,6 +58,7 @@ __all__ = ["EIG_FLOOR", "ExactHessian", "euler_hessian", "exact_linearization",
 Array = npt.NDArray[np.float64]
 NX, NU = len(STATE_NAMES), len(INPUT_NAMES)
 EIG_FLOOR = 1e-8  # least eigenvalue of the shifted P_c, relative to its largest
+DAQP_NONCONVEX = -5  # DAQP's exit flag for an indefinite Hessian (its own Cholesky fails)
 REG = 1e-9  # the Gauss-Newton path's diagonal term, kept (a full diagonal in the pattern)
 
 
@@ -163,7 +164,7 @@ class ExactHessian(CondensedQP):
         Multipliers ``[lambda, y]`` of the last QP (zero from a cold start; shifted by one
         stage with the primal guess).
     delta : float
-        The Levenberg ``delta`` of the last :meth:`linearize`.
+        The Levenberg ``delta`` of the last :meth:`solve` (0 where none was needed).
     """
 
     def __init__(self, mpc: NonlinearMPC) -> None:
@@ -206,32 +207,37 @@ class ExactHessian(CondensedQP):
             self.lam[:] = self.lam[self._lam_shift]
 
     def linearize(self, w: Array, p: Array) -> list[Array]:
-        """The outputs at ``w`` with :attr:`lam`, ``P_c`` and ``Px`` shifted to a definite
-        condensed Hessian (module docstring)."""
+        """The outputs at ``w`` with :attr:`lam` (:meth:`solve` shifts ``P_c`` and ``Px`` where
+        DAQP finds ``P_c`` indefinite; module docstring)."""
         if self.native is not None:
             self.native([w, p, self.lam], self._bufs)
             outs = [b.copy() for b in self._bufs]
         else:
             outs = [np.asarray(v, dtype=float).ravel(order="F")
                     for v in self.function(w, p, self.lam)]
+        self.delta = 0.0
+        return outs
+
+    def _shift(self, outs: list[Array]) -> None:
+        """The Levenberg shift of ``P_c`` and ``Px`` to a definite condensed Hessian (only
+        where DAQP's factorization found ``P_c`` indefinite: the eigenvalues of a matrix of
+        this size cost more than the rest of the step, in LAPACK on a loaded machine up to
+        80 ms at N = 40)."""
         nz = len(outs[6])
         Pc = outs[5].reshape(nz, nz, order="F")
-        self.delta = 0.0
-        try:  # definite (what DAQP factorizes too): no shift, no eigenvalues needed
-            np.linalg.cholesky(Pc)
-        except np.linalg.LinAlgError:
-            ev = np.linalg.eigvalsh(0.5 * (Pc + Pc.T))
-            self.delta = max(0.0, EIG_FLOOR * max(ev[-1], 1.0) - ev[0])
-        if self.delta > 0.0:
-            outs[5][::nz + 1] += self.delta
-            outs[4][self._zdiag] += self.delta
-        return outs
+        ev = np.linalg.eigvalsh(0.5 * (Pc + Pc.T))
+        self.delta = max(0.0, EIG_FLOOR * max(ev[-1], 1.0) - ev[0])
+        outs[5][::nz + 1] += self.delta
+        outs[4][self._zdiag] += self.delta
 
     def solve(self, outs: list[Array]) -> QPResult:
         """Solve the QP of :meth:`linearize`'s outputs and keep its multipliers: ``y`` of
         ``c``, and ``lambda`` of the shooting constraints from the state rows of the
         stationarity at the step."""
         res = super().solve(outs[:-1])
+        if res.exitflag == DAQP_NONCONVEX:  # P_c indefinite: shift it and solve again
+            self._shift(outs)
+            res = super().solve(outs[:-1])
         if res.d is None or res.y is None:
             return res
         ng, Ax = self.ng, outs[-1]
