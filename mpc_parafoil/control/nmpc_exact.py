@@ -19,10 +19,11 @@ The QP stays the condensed one on DAQP (:mod:`~mpc_parafoil.control.nmpc_qp`), w
 positive definite condensed Hessian ``P_c``. Away from the optimum ``P_c`` may be indefinite;
 a Levenberg shift of the inputs and slacks, ``P + delta diag(0, I)`` (so
 ``P_c + delta I``, with ``delta`` the smallest that puts the least eigenvalue of ``P_c`` at
-``EIG_FLOOR`` times the larger of its largest and 1), makes it definite where DAQP's Cholesky factorization of it
-fails; where ``P_c`` is definite already (on all of the bench's problems, from their first
-iterations) nothing changes and Newton's convergence is kept. The shift is applied
-to ``Px`` too, so the dual residual and the line search see the Hessian the QP solved with.
+``EIG_FLOOR`` times the larger of its largest and 1), makes it definite where DAQP's
+Cholesky factorization of it fails; where ``P_c`` is definite already (on all of the bench's
+problems, from their first iterations) nothing changes and Newton's convergence is kept. The
+shift is applied to ``Px`` too, so the dual residual and the line search see the Hessian the QP
+solved with.
 
 ``hessian="euler"`` keeps Gauss-Newton for the cost and replaces the interval's second
 derivatives by one Euler step's, ``dt lambda_{k+1}' d^2 f(x_k, u_k)`` with ``f`` the model's
