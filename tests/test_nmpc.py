@@ -187,8 +187,11 @@ def test_condensed_qp_matches_the_sparse_qp(rigid6: ParafoilModel, glide: TrimPo
     x0[3] = 0.3
     out = {}
     for qp in ("daqp", "osqp"):
+        # the same (Gauss-Newton) QP on both: the SQP on DAQP defaults to the exact Hessian,
+        # which the OSQP path does not have
         c = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp", max_iter=1,
-                                              qp_solver=qp, qp_eps=1e-10, qp_polish=True))
+                                              qp_solver=qp, qp_eps=1e-10, qp_polish=True,
+                                              hessian="gauss-newton"))
         out[qp] = c.solve(x0, ref, hd, (2.0, -1.0, 0.0), (0.5, 0.1))
     a, b = out["daqp"], out["osqp"]
     assert a.fallback is Fallback.NONE and b.fallback is Fallback.NONE
@@ -244,10 +247,15 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"terminal_weight": True}, r"NMPCSettings\.terminal_weight: expected"),
     ({"qp_polish": 1}, r"NMPCSettings\.qp_polish: expected a bool or None"),
     ({"heading_error": "track"}, r"NMPCSettings\.heading_error: expected 'course' or"),
+    ({"hessian": "newton"}, r"NMPCSettings\.hessian: expected one of"),
+    ({"hessian": "exact", "solver": "ipopt"}, r"NMPCSettings\.hessian: expected 'exact' only"),
+    ({"hessian": "exact", "solver": "sqp", "qp_solver": "osqp"},
+     r"NMPCSettings\.hessian: expected 'exact' only"),
 ], ids=["dt_zero", "dt_nan", "horizon_zero", "horizon_float", "substeps_negative",
         "q_heading_negative", "r_ds_zero", "no_da_weight", "da_max", "ds_box", "rate_da",
         "phi_max", "slack_l2", "design_brake", "solver", "max_iter", "time_limit", "kkt_tol",
-        "qp_max_iter", "compile", "bool_weight", "qp_polish", "heading_error"])
+        "qp_max_iter", "compile", "bool_weight", "qp_polish", "heading_error", "hessian",
+        "hessian_ipopt", "hessian_osqp"])
 def test_settings_validation(kwargs: dict, match: str) -> None:
     with pytest.raises(SolverError, match=match):
         NMPCSettings(**kwargs)
@@ -256,6 +264,20 @@ def test_settings_validation(kwargs: dict, match: str) -> None:
 def test_polishing_by_solver() -> None:
     assert not NMPCSettings(solver="rti").polish and NMPCSettings(solver="sqp").polish
     assert NMPCSettings(solver="rti", qp_polish=True).polish
+
+
+def test_hessian_by_solver() -> None:
+    """The SQP on DAQP defaults to the exact Hessian; RTI (and so the generated C), the OSQP
+    path and IPOPT's settings to Gauss-Newton (IPOPT has its own)."""
+    assert NMPCSettings(solver="sqp").exact_hessian
+    assert not NMPCSettings(solver="sqp", hessian="gauss-newton").exact_hessian
+    assert not NMPCSettings(solver="sqp", qp_solver="osqp").exact_hessian
+    assert not NMPCSettings().exact_hessian and NMPCSettings(hessian="exact").exact_hessian
+    assert not NMPCSettings(solver="ipopt").exact_hessian
+    assert NMPCSettings().resolved_hessian == "gauss-newton"
+    assert NMPCSettings(hessian="euler").resolved_hessian == "euler"
+    with pytest.raises(SolverError, match=r"NMPCSettings\.hessian: expected 'euler' only"):
+        NMPCSettings(hessian="euler", qp_solver="osqp")
 
 
 def test_auto_substeps() -> None:
