@@ -126,3 +126,24 @@ def test_pole_placement_below_the_path_end_asks_for_the_flattest_glide(
     assert out.lateral.fallback.value == "none"
     np.testing.assert_allclose(out.references["alpha_ref"], ap.alpha_reference(np.inf))
     np.testing.assert_allclose(ap.alpha_reference(np.inf), ap.alpha_reference(1e9))
+
+
+def test_pole_placement_with_no_headway_asks_for_the_flattest_glide(
+        rigid6: ParafoilModel) -> None:
+    """A headwind gust within 0.1 m/s of the airspeed on the track (ground speed 0.05 m/s): the
+    commanded air glide ratio ``g V / V_g`` tends to infinity, so the alpha reference is the
+    flattest glide, as for an aim point level with the vehicle; no error ends the flight (a
+    study drop in moderate turbulence stopped here with a GuidanceError)."""
+    from mpc_parafoil.world.navigation import Estimate
+
+    path, x0, _ = _straight_drop(rigid6, h0=20.0)
+    ap = PolePlacementAutopilot(rigid6, path)
+    v = ap.speed(ap.pp.settings.design_brake)  # the airspeed the first step flies
+    x = x0.copy()
+    x[1] = 0.0  # on the path: the track to the aim point is north, into the wind
+    est = Estimate(t=0.0, x=x, wind=np.array([-(v - 0.05), 0.0, 0.0]),
+                   gyro_bias=np.zeros(3), covariance=np.eye(17))
+    out = ap.step(0.0, est)
+    assert np.all(np.isfinite(out.command))
+    assert out.lateral.fallback.value == "none"
+    np.testing.assert_allclose(out.references["alpha_ref"], ap.alpha_reference(np.inf))

@@ -329,11 +329,14 @@ class PolePlacementAutopilot:
             return _hold(np.array([self._last_brake, 0.0]), str(exc))
         # the commanded ground glide ratio, through the air: scale by airspeed over groundspeed
         # (an aim point not below the vehicle asks for an infinite glide ratio: the flattest
-        # glide of the polar, by the clipping in alpha_reference)
-        if not cmd.ground_speed > 0.1:
-            raise GuidanceError(f"lookahead: expected a ground speed above 0.1 m/s, got "
-                                f"{cmd.ground_speed}")
-        g_air = cmd.glide_ratio * self.horizontal_airspeed / cmd.ground_speed
+        # glide of the polar, by the clipping in alpha_reference; so does a ground speed of
+        # 0.1 m/s or less along the track, the limit of the ratio: a gust as strong as the
+        # airspeed on the nose, where no glide makes headway)
+        if not math.isfinite(cmd.ground_speed):
+            return _hold(np.array([self._last_brake, 0.0]),
+                         f"lookahead: expected a finite ground speed, got {cmd.ground_speed}")
+        g_air = (cmd.glide_ratio * self.horizontal_airspeed / cmd.ground_speed
+                 if cmd.ground_speed > 0.1 else math.inf)
         alpha_ref = self.alpha_reference(g_air)
         res = self.pp.step(t, estimate, AttitudeReference(alpha_ref, cmd.heading))
         self._last_brake = float(res.u[0])
