@@ -6,7 +6,8 @@
 flies ``DropScenario(seed=k, turbulence=TURBULENCE, dispersion=M)`` for ``k`` in
 ``[FIRST_SEED, END_SEED)`` with the NMPC's settings ``FIELD=VALUE`` replaced (perfect
 navigation) and prints one JSON object: the lateral and vertical errors at the facade plane per
-seed (m) and their medians. ``--controller lmpc`` flies the linear MPC on the same seeds (the
+seed (m) and their medians; a VALUE that is not a number is passed as a string
+(``hessian=euler``). ``--controller lmpc`` flies the linear MPC on the same seeds (the
 fields are then ignored).
 """
 
@@ -26,6 +27,14 @@ from mpc_parafoil.model import build_model
 from mpc_parafoil.model.vehicle import load_vehicle
 
 
+def _value(text: str) -> float | str:
+    """A field's value: a number where it parses as one, else the string (``hessian=euler``)."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def main(argv: list[str]) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("turbulence", choices=("none", "light", "moderate", "severe"))
@@ -35,7 +44,7 @@ def main(argv: list[str]) -> None:
     ap.add_argument("--dispersion", type=float, default=0.0)
     ap.add_argument("--controller", default="nmpc", choices=("nmpc", "lmpc", "pp"))
     a = ap.parse_args(argv)
-    changes = {k: float(v) for k, v in (f.split("=", 1) for f in a.fields)}
+    changes = {k: _value(v) for k, v in (f.split("=", 1) for f in a.fields)}
     model = build_model(load_vehicle("warg-2006"), "rigid6")
     perf = performance(model)
     envelope = GlideEnvelope.from_polar(perf.polar(), perf.turns)
