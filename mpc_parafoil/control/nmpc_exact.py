@@ -39,7 +39,7 @@ bidiagonal with identity blocks on its diagonal).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -50,8 +50,9 @@ import scipy.sparse.linalg as spla
 from mpc_parafoil.control.nmpc_qp import CondensedQP, QPResult, condensed_linearization
 from mpc_parafoil.model import INPUT_NAMES, STATE_NAMES
 
-if TYPE_CHECKING:
-    from mpc_parafoil.control.nmpc import NonlinearMPC
+Controller = Any
+"""The controller these functions serve, :class:`~mpc_parafoil.control.nmpc.NonlinearMPC`
+(typed loosely: ``control/nmpc.py`` imports this module, so it does not import that one)."""
 
 __all__ = ["EIG_FLOOR", "ExactHessian", "euler_hessian", "exact_linearization",
            "gauss_newton_rate", "interval_hessian"]
@@ -120,7 +121,7 @@ def _shooting_jacobian(A: ca.MX, B: ca.MX, horizon: int, nS: int) -> ca.MX:
     return ca.horzcat(Jx, Ju, ca.MX(NX * (N + 1), nS))
 
 
-def exact_linearization(mpc: NonlinearMPC) -> tuple[ca.Function, ca.Sparsity, ca.Sparsity]:
+def exact_linearization(mpc: Controller) -> tuple[ca.Function, ca.Sparsity, ca.Sparsity]:
     """The condensed linearization of ``mpc`` with the Lagrangian's exact Hessian:
     ``(w, p, lam) ->`` :data:`~mpc_parafoil.control.nmpc_qp.CONDENSED_OUTPUTS` and ``Ax``
     (the nonzeros of ``[J_g; J_c]`` in ``mpc.problem.jacobian_sparsity``), with ``lam`` the
@@ -168,7 +169,7 @@ class ExactHessian(CondensedQP):
         The Levenberg ``delta`` of the last :meth:`solve` (0 where none was needed).
     """
 
-    def __init__(self, mpc: NonlinearMPC) -> None:
+    def __init__(self, mpc: Controller) -> None:
         s = mpc.settings
         self.function, P_sp, Jc_sp = exact_linearization(mpc)
         self.ng, self.nc = NX * (s.horizon + 1), len(mpc._cl)
@@ -254,7 +255,7 @@ class ExactHessian(CondensedQP):
 
 
 
-def gauss_newton_rate(gauss_newton: NonlinearMPC, exact: ExactHessian, w: Array, p: Array,
+def gauss_newton_rate(gauss_newton: Controller, exact: ExactHessian, w: Array, p: Array,
                       active_tol: float = 1e-9) -> float:
     """Local rate of the full-step Gauss-Newton iteration (RTI on a fixed problem) at an
     optimum ``w``: the spectral radius of ``I - G^{-1} E`` on the null space of the active rows
