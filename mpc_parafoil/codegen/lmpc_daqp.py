@@ -259,18 +259,7 @@ const double *pf_lmpc_solution(void)
 }
 
 ${fallback}
-static int qp_status(int exitflag)
-{
-    switch (exitflag) {
-    case 1: return PF_LMPC_STATUS_SOLVED;
-    case 2: return PF_LMPC_STATUS_SOLVED_INACCURATE;
-    case -1:
-    case -3: return PF_LMPC_STATUS_INFEASIBLE;
-    case -4: return PF_LMPC_STATUS_MAX_ITER;
-    default: return PF_LMPC_STATUS_FAILED;
-    }
-}
-
+${qp_status}
 int pf_lmpc_step(const double *x, const double *ref, double *u, pf_lmpc_info *info)
 {
     const casadi_real *arg[3];
@@ -358,7 +347,8 @@ def generate(mpc: LinearMPC, folder: Path, vehicle: str = "") -> GeneratedLibrar
                             "DAQP active-set iterations of the step")
     (folder / f"pf_{NAME}.h").write_text(header)
     (folder / f"pf_{NAME}.c").write_text(_SOURCE.substitute(
-        finite_all=FINITE_ALL_C, fallback=lmpc_fallback_c(), nms=len(twin.box), ngen=len(twin.gen),
+        finite_all=FINITE_ALL_C, fallback=lmpc_fallback_c(), qp_status=daqp_c.daqp_status_c(NAME),
+        nms=len(twin.box), ngen=len(twin.gen),
         rows=c_array("rows_", twin.rows, "int"), h=c_array("h_", twin.H.ravel()),
         a=c_array("a_", twin.A.ravel()), iter_limit=mpc.settings.max_iter,
         sz_iw=max(max(f.sz_iw() for f in maps), 1), sz_w=max(max(f.sz_w() for f in maps), 1)))

@@ -353,7 +353,8 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
     # P_c in DAQP's M (nzc x len(gen)), which DAQP forms after its last read of H
     pc_in_m = len(gen) >= nzc
     source = daqp_c.SOURCE.substitute(
-        finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C, condense=CONDENSE_C,
+        finite_all=FINITE_ALL_C, qp_status=daqp_c.daqp_status_c(NAME), support=SUPPORT_C,
+        accept=ACCEPT_C, condense=CONDENSE_C,
         ng=pb.n_defects, nc=pb.n_constraints, nzc=nzc, ngen=len(gen), nms=nms, nnzp=P.nnz(),
         nnzj=J.nnz(), iwind=NX + ref_layout(mpc)["wind"][0],
         step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,

@@ -28,9 +28,10 @@ from pathlib import Path
 from string import Template
 
 from mpc_parafoil.codegen.daqp_sources import DAQP_C_FILES, daqp_sources
+from mpc_parafoil.control.base import QP_STATUS
 
-__all__ = ["ALLOC_HEADER", "ALLOC_SOURCE", "SOURCE", "alloc_files", "arena_bytes", "embed",
-           "wrapper"]
+__all__ = ["ALLOC_HEADER", "ALLOC_SOURCE", "SOURCE", "alloc_files", "arena_bytes",
+           "daqp_status_c", "embed", "wrapper"]
 
 ALIGN = 16
 
@@ -168,6 +169,27 @@ def embed(folder: Path, library: str, n: int, m: int, ms: int) -> list[str]:
         (folder / wrap).write_text(wrapper(name, library))
         units.append(wrap)
     return units
+
+
+def daqp_status_c(name: str) -> str:
+    """C of ``qp_status``: DAQP's exit flag to the ``PF_<NAME>_STATUS_*`` code of the library,
+    from the one map of :data:`~mpc_parafoil.control.base.QP_STATUS` (flags in its order; a
+    flag not in it is ``FAILED``), so the generated step and the Python twins agree.
+
+    Parameters
+    ----------
+    name : str
+        The library's name (``lmpc``, ``nmpc``).
+    """
+    flags = [(f, st) for (backend, f), st in QP_STATUS.items() if backend == "daqp"]
+    code = f"PF_{name.upper()}_STATUS_"
+    lines = []
+    for k, (flag, st) in enumerate(flags):
+        same_next = k + 1 < len(flags) and flags[k + 1][1] is st
+        lines.append(f"    case {flag}:" + ("" if same_next
+                                              else f" return {code}{st.value.upper()};"))
+    return ("static int qp_status(int exitflag)\n{\n    switch (exitflag) {\n"
+            + "\n".join(lines) + f"\n    default: return {code}FAILED;\n    }}\n}}\n")
 
 
 SOURCE = Template("""/* pf_nmpc.c: the NMPC RTI step, condensed QP on DAQP. Generated. */
@@ -313,18 +335,7 @@ const double *pf_nmpc_solution(void)
 }
 
 ${support}
-static int qp_status(int exitflag)
-{
-    switch (exitflag) {
-    case 1: return PF_NMPC_STATUS_SOLVED;
-    case 2: return PF_NMPC_STATUS_SOLVED_INACCURATE;
-    case -1:
-    case -3: return PF_NMPC_STATUS_INFEASIBLE;
-    case -4: return PF_NMPC_STATUS_MAX_ITER;
-    default: return PF_NMPC_STATUS_FAILED;
-    }
-}
-
+${qp_status}
 /* DAQP's starting working set before a step (CondensedQP.warm_start): none after a cold
    start, else the last solve's shifted by one interval */
 static void warm_start(void)
