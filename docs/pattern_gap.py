@@ -27,25 +27,16 @@ import numpy as np
 from mpc_parafoil.flight.drop import DropScenario, run_drop
 from mpc_parafoil.guidance import air_path, replan
 from mpc_parafoil.guidance.approach import approach, final_tracks
-from mpc_parafoil.guidance.dubins import CSC, WORDS
 from mpc_parafoil.guidance.planning import brake_order
-
-
-def _specs() -> list[tuple[str, str, float]]:
-    """The families of ``free_length_paths`` (same list, same order)."""
-    out = [(f, w, 1.0) for f in ("run", "final") for w in WORDS]
-    out += [("away", w, sd) for w in WORDS for sd in (1.0, -1.0)]
-    out += [("radius", w, 1.0) for w in CSC] + [("S", "", 1.0), ("S", "", -1.0)]
-    out += [("weave", str(n), sd) for n in (1, 2, 3, 4) for sd in (1.0, -1.0)]
-    return out
 
 
 def _reach(pb: air_path.AirProblem) -> dict[str, float]:
     """Lengths the families fly on a fine grid of their parameter (no bisection)."""
     r, base = pb.radius, pb.shortest_length()
     grid = (2.0 * math.pi * r + 4.0 * r) * np.linspace(0.0, 1.0, 400) ** 1.5
+    # the paths' lengths, release run included
     lengths = np.array([air_path._length(air_path._family_prims(pb, f, w, float(v), sd))
-                        for f, w, sd in _specs() for v in grid])  # release run included
+                        for f, w, sd in air_path.family_specs() for v in grid])
     lengths = lengths[np.isfinite(lengths)]
     below, above = lengths[lengths <= pb.length], lengths[lengths > pb.length]
     return {"radius_m": round(r, 1), "needed_m": round(pb.length, 1),

@@ -48,7 +48,7 @@ from mpc_parafoil.guidance.dubins import (
     shortest,
 )
 
-__all__ = ["AirPath", "AirProblem", "free_length_paths", "ground_samples"]
+__all__ = ["AirPath", "AirProblem", "family_specs", "free_length_paths", "ground_samples"]
 
 _SAMPLES = 24  # values of the free parameter per family before bisection
 _BISECTIONS = 30
@@ -227,6 +227,15 @@ def _length(prims: list[tuple[tuple[str, str], Prim]] | None) -> float:
     return math.nan if prims is None else float(sum(prim_length(p) for _, p in prims))
 
 
+def family_specs() -> list[tuple[str, str, float]]:
+    """The ``(family, word, side)`` triples :func:`free_length_paths` searches, in its order."""
+    specs = [(f, w, 1.0) for f in ("run", "final") for w in WORDS]
+    specs += [("away", w, sd) for w in WORDS for sd in (1.0, -1.0)]
+    specs += [("radius", w, 1.0) for w in CSC] + [("S", "", 1.0), ("S", "", -1.0)]
+    specs += [("weave", str(n), sd) for n in (1, 2, 3, 4) for sd in (1.0, -1.0)]
+    return specs
+
+
 def free_length_paths(pb: AirProblem, max_loops: int) -> Iterator[AirPath]:
     """The paths of the families (module docstring) whose length is ``pb.length`` (to 1 mm),
     lazily: the smallest parameter of each family, word, side and number of orbits."""
@@ -237,11 +246,7 @@ def free_length_paths(pb: AirProblem, max_loops: int) -> Iterator[AirPath]:
     k_max = min(max_loops, int((pb.length - base) / (TWO_PI * r)) + 1)
     v_max = TWO_PI * r + 4.0 * r
     grid = v_max * np.linspace(0.0, 1.0, _SAMPLES) ** 1.5
-    specs = [(f, w, 1.0) for f in ("run", "final") for w in WORDS]
-    specs += [("away", w, sd) for w in WORDS for sd in (1.0, -1.0)]
-    specs += [("radius", w, 1.0) for w in CSC] + [("S", "", 1.0), ("S", "", -1.0)]
-    specs += [("weave", str(n), sd) for n in (1, 2, 3, 4) for sd in (1.0, -1.0)]
-    for fam, word, side in specs:
+    for fam, word, side in family_specs():
         lengths = np.array([_length(_family_prims(pb, fam, word, float(v), side)) for v in grid])
         for k in range(k_max + 1):
             need = pb.length - TWO_PI * r * k
