@@ -12,7 +12,9 @@ the controls brake ``b`` and turn rate ``r``,
 with ``V(b)``, ``s(b)`` cubic fits of the glide polar's straight-glide horizontal speed and sink,
 ``|r| <= fraction x`` the steady full-asymmetric-brake turn rate at ``b`` (capped at the
 controllers' rate, :class:`~mpc_parafoil.guidance.turn_budget.TurnBudget` with no planner
-margin), ``k`` the extra sink of the steady full-aileron turn (turn performance), ``0 <= b <=
+margin), ``k`` the extra sink of the steady full-aileron turn (a cubic fit over brake of the
+budget's ``turn_sink`` trims when it has them, else the turn performance's at its one
+brake), ``0 <= b <=
 max_brake``. It must reach the entry of a straight final of ``final_length`` on the target's
 final track (a window's approach track; any track for a ground target, whose final is then
 not imposed) at an altitude the final can be glided from with some brake, with the heading that
@@ -94,7 +96,11 @@ class ReachabilityCheck:
         self._s = np.polyfit(ds, np.asarray(polar.sink_rate, dtype=float), 3)
         sink = np.asarray(turns.sink_rate, dtype=float)
         self.k_turn = float(sink.max() / sink.min() - 1.0)
-        self._r = np.polyfit(budget.delta_s, budget.steady_rate, min(3, budget.delta_s.size - 1))
+        deg = min(3, budget.delta_s.size - 1)
+        self._r = np.polyfit(budget.delta_s, budget.steady_rate, deg)
+        # the turn's extra sink over brake where the budget trimmed it, else the one brake's
+        self._k = (np.polyfit(budget.delta_s, budget.turn_sink, deg)
+                   if budget.turn_sink is not None else np.array([self.k_turn]))
         grid = np.linspace(0.0, self.max_brake, 31)
         self.speeds, self.sinks = np.polyval(self._v, grid), np.polyval(self._s, grid)
         self._solvers: dict[bool, tuple[ca.Function, tuple[list[float], list[float]]]] = {}
@@ -104,8 +110,9 @@ class ReachabilityCheck:
         b, r = u[0], u[1]
         v, s = ca.polyval(ca.DM(self._v), b), ca.polyval(ca.DM(self._s), b)
         full = ca.polyval(ca.DM(self._r), b)
+        k = ca.polyval(ca.DM(self._k), b)
         return ca.vertcat(v * ca.cos(x[3]) + w[0], v * ca.sin(x[3]) + w[1],
-                          -s * (1.0 + self.k_turn * (r / full) ** 2), r)
+                          -s * (1.0 + k * (r / full) ** 2), r)
 
     def _final(self, target: Target, w: Array) -> tuple[Array, float, float, float] | None:
         """Final entry ``[N, E]``, final track, and the altitude band above the aim point."""

@@ -56,6 +56,11 @@ class TurnBudget:
     control_brake : float
         Symmetric brake at which ``controller_rate`` is taken (default 0.5, the design brake of
         the autopilots).
+    turn_sink : (K,) array or None
+        Extra sink of the steady full-asymmetric-brake turn at each brake, as a fraction of the
+        straight glide's sink there (``s_turn / s - 1 >= 0``; ``None``: not known, turns planned
+        at the straight glide's sink). A turn at the rate ``r`` sinks at
+        ``s (1 + k (r / r_full)^2)`` (:meth:`sink_factor`).
     """
 
     delta_s: Array
@@ -63,6 +68,7 @@ class TurnBudget:
     fraction: float = 0.8
     margin: float = 0.1
     control_brake: float = 0.5
+    turn_sink: Array | None = None
 
     def __post_init__(self) -> None:
         ds, rate = float_array(self.delta_s), float_array(self.steady_rate)
@@ -74,6 +80,13 @@ class TurnBudget:
                 f"in rad/s, got {short_repr(self.delta_s)} and {short_repr(self.steady_rate)}")
         object.__setattr__(self, "delta_s", ds)
         object.__setattr__(self, "steady_rate", rate)
+        if self.turn_sink is not None:
+            k = float_array(self.turn_sink)
+            if k is None or k.shape != ds.shape or not np.all(np.isfinite(k) & (k >= 0)):
+                raise GuidanceError(
+                    f"TurnBudget.turn_sink: expected None or {ds.size} extra sink fractions "
+                    f">= 0 (one per brake), got {short_repr(self.turn_sink)}")
+            object.__setattr__(self, "turn_sink", k)
         checks = (("fraction", 0.0 < self.fraction <= 1.0 if is_finite(self.fraction) else False,
                    "in (0, 1]"),
                   ("margin", self.margin >= 0.0 if is_finite(self.margin) else False,
@@ -93,7 +106,11 @@ class TurnBudget:
         model's :class:`~mpc_parafoil.analysis.performance.Performance`: trimmed once per
         model, so every plan and re-plan of a flight shares them)."""
         perf = performance(model)
-        rates = [abs(float(perf.trim(float(b), 1.0).turn_rate)) for b in brakes]
+        turns = [perf.trim(float(b), 1.0) for b in brakes]
+        rates = [abs(float(tp.turn_rate)) for tp in turns]
+        sink = [max(float(tp.sink_rate) / float(perf.trim(float(b), 0.0).sink_rate) - 1.0, 0.0)
+                for b, tp in zip(brakes, turns, strict=True)]
+        kwargs.setdefault("turn_sink", np.asarray(sink))
         return cls(np.asarray(brakes, dtype=float), np.asarray(rates), **kwargs)
 
     @classmethod
@@ -118,6 +135,14 @@ class TurnBudget:
     def plan_rate(self, brake: float) -> float:
         """Turn rate of the planned turns at a planned brake, rad/s."""
         return min(self.controller_rate, self.fraction * self.steady(brake)) / (1.0 + self.margin)
+
+    def sink_factor(self, rate: float, brake: float) -> float:
+        """Sink of a steady turn at ``rate`` (rad/s) over the straight glide's at a brake:
+        ``1 + k (rate / steady)^2`` (1 without ``turn_sink``)."""
+        if self.turn_sink is None:
+            return 1.0
+        k = float(np.interp(brake, self.delta_s, self.turn_sink))
+        return 1.0 + k * (float(rate) / self.steady(brake)) ** 2
 
     def air_radius(self, airspeed: float, brake: float) -> float:
         """Radius in the air of a planned turn at a horizontal airspeed (m/s) and brake, m."""
