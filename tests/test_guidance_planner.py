@@ -156,6 +156,7 @@ def test_authority_along_the_path_and_json(plans: list[Any]) -> None:
 COVERAGE = [  # (height, distance, wind, from) of the window target
     (100.0, 200.0, 3.66, 270.0), (150.0, 120.0, 0.0, 0.0),  # reachable
     (60.0, 200.0, 5.0, 0.0), (30.0, 200.0, 0.0, 0.0),  # out of reach (headwind, too low)
+    (100.0, 120.0, 2.0, 150.0),  # reachable only with turns at the controllers' full rate
 ]
 
 
@@ -185,6 +186,61 @@ def test_coverage_against_the_independent_check(vehicle: dict[str, Any], height:
                             w, s, vehicle["budget"])
 
     assert reach(up) and not reach(up - 2.0)
+
+
+def _air_rates(p: Plan) -> tuple[Array, Array]:
+    """Air heading of each segment and the heading rate between segments, from the waypoints
+    alone: a segment flown at the planned airspeed ``V`` over the ground displacement ``d``
+    in the wind ``w`` takes the ``dt`` with ``|d - w dt| = V dt`` (the altitudes, which carry
+    the planner's sink model, are not used)."""
+    d = np.diff(p.path.waypoints[:, :2], axis=0)
+    w, v = p.wind[:2], p.airspeed
+    a, b, c = v * v - w @ w, 2.0 * d @ w, -np.sum(d * d, axis=1)
+    dt = (-b + np.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)
+    air = d / dt[:, None] - w
+    psi = np.unwrap(np.arctan2(air[:, 1], air[:, 0]))
+    return psi, np.abs(np.diff(psi)) / (0.5 * (dt[:-1] + dt[1:]))
+
+
+def test_full_rate_fallback_plans_a_release_the_planned_rate_cannot_reach(
+        vehicle: dict[str, Any]) -> None:
+    """100 m up, 120 m out, 2 m/s tailwind-quartering from 150 deg: at the planned rate the
+    turn back through the wind needs more path than the altitude gives at every brake (it was
+    refused as out of reach, the point-mass check flies it); at the controllers' full rate
+    it is planned, a flagged last resort whose air heading is continuous and turns no faster
+    than that rate."""
+    w = _wind(2.0, 150.0)
+    p0, heading = _release(WINDOW, 100.0, 120.0, w, vehicle["v"])
+    b: TurnBudget = vehicle["budget"]
+    assert not within_reach(p0, heading, WINDOW, vehicle["envelope"], w, PlannerSettings(), b)
+    p = plan(p0, heading, WINDOW, vehicle["envelope"], w, budget=b)
+    assert p.last_resort
+    p.path.validate(vehicle["envelope"], w, 0.0)
+    psi, rate = _air_rates(p)
+    assert np.max(np.abs(np.diff(psi))) <= math.radians(10.0) + 1e-6  # 10 deg per waypoint
+    assert np.max(rate) <= b.controller_rate * (1 + 1e-6)
+    assert np.max(rate) > b.plan_rate(p.brake)  # faster than the planned rate: the fallback
+    assert np.all(np.diff(p.path.waypoints[:, 2]) < 0.0)
+
+
+def test_gap_refused_as_out_of_reach_with_the_height_of_an_orbit(
+        vehicle: dict[str, Any]) -> None:
+    """60 m up, 120 m out, 2 m/s tailwind on final: the shortest path to the final is some
+    50 m and the altitude needs about 120 m of air path at the steepest brake; a path of
+    bounded curvature between poses this close cannot be stretched that far without a full
+    circle (177 m at the full rate). The refusal says so, the check finds no trajectory
+    either, and at the height it names the planner makes a regular plan."""
+    w = _wind(2.0, 180.0)
+    p0, heading = _release(WINDOW, 60.0, 120.0, w, vehicle["v"])
+    with pytest.raises(GuidanceError) as info:
+        plan(p0, heading, WINDOW, vehicle["envelope"], w, budget=vehicle["budget"])
+    msg = str(info.value)
+    assert msg.startswith("target: expected it within reach") and "full orbit" in msg
+    assert not vehicle["check"].check(p0, heading, WINDOW, w).flyable
+    up = float(msg.split("release at least ")[1].split(" m higher")[0])
+    high = plan(p0 + np.array([0.0, 0.0, up]), heading, WINDOW, vehicle["envelope"], w,
+                budget=vehicle["budget"])
+    assert not high.last_resort
 
 
 def test_refusal_names_a_headwind_change(vehicle: dict[str, Any]) -> None:

@@ -48,7 +48,8 @@ from mpc_parafoil.guidance.dubins import (
     shortest,
 )
 
-__all__ = ["AirPath", "AirProblem", "family_specs", "free_length_paths", "ground_samples"]
+__all__ = ["AirPath", "AirProblem", "family_specs", "free_length_paths", "ground_samples",
+           "sink_times"]
 
 _SAMPLES = 24  # values of the free parameter per family before bisection
 _BISECTIONS = 30
@@ -70,7 +71,10 @@ class AirProblem:
     radius : float
         Air radius of the planned turns, m.
     length : float
-        Required air-path length ``V T``, m.
+        Required air-path length ``V T``, m; with ``turn_sink`` the length of straight glide
+        whose sink the path must match (its arcs counted ``1 + turn_sink`` times).
+    turn_sink : float
+        Extra sink of the planned turns over the straight glide's, >= 0 (default 0).
     """
 
     start: Array
@@ -80,6 +84,7 @@ class AirProblem:
     psi_f: float
     radius: float
     length: float
+    turn_sink: float = 0.0
 
     @property
     def run_end(self) -> Array:
@@ -112,16 +117,24 @@ class AirPath:
         Full orbits.
     extension : float
         Free parameter ``v``, m.
+    spec : tuple
+        ``(family, word, side, loops, where)``: what :func:`free_length_paths` solves again
+        for this path (``only=``).
     """
 
     prims: tuple[tuple[tuple[str, str], Prim], ...]
     family: str
     loops: int
     extension: float
+    spec: tuple[str, str, float, int, str] = ("", "", 0.0, 0, "")
 
     @property
     def length(self) -> float:
         return float(sum(prim_length(p) for _, p in self.prims))
+
+    def sink_length(self, turn_sink: float) -> float:
+        """Length of straight glide that sinks as much, m (arcs ``1 + turn_sink`` times)."""
+        return _length(list(self.prims), turn_sink)
 
 
 def _family_prims(pb: AirProblem, fam: str, word: str, v: float, side: float = 1.0
@@ -223,8 +236,12 @@ def _with_loops(prims: list[tuple[tuple[str, str], Prim]], k: int, where: str
     return [*prims[:i], (("energy", f"{k} orbit{'s' if k > 1 else ''}"), loop), *prims[i:]]
 
 
-def _length(prims: list[tuple[tuple[str, str], Prim]] | None) -> float:
-    return math.nan if prims is None else float(sum(prim_length(p) for _, p in prims))
+def _length(prims: list[tuple[tuple[str, str], Prim]] | None, turn_sink: float = 0.0
+            ) -> float:
+    if prims is None:
+        return math.nan
+    return float(sum(prim_length(p) * (1.0 + turn_sink if p[0] == "arc" else 1.0)
+                     for _, p in prims))
 
 
 def family_specs() -> list[tuple[str, str, float]]:
@@ -236,20 +253,36 @@ def family_specs() -> list[tuple[str, str, float]]:
     return specs
 
 
-def free_length_paths(pb: AirProblem, max_loops: int) -> Iterator[AirPath]:
-    """The paths of the families (module docstring) whose length is ``pb.length`` (to 1 mm),
-    lazily: the smallest parameter of each family, word, side and number of orbits."""
-    r = pb.radius
-    base = pb.shortest_length()
+def _name(fam: str, word: str, side: float, v: float) -> str:
+    hand = "right" if side > 0 else "left"
+    return (f"{word} S-turn cycle(s) {hand} first, radius +" if fam == "weave" else
+            f"S-turn {hand}" if fam == "S" else
+            f"turn away {hand} then {word}" if fam == "away" else f"{fam} {word}") + f" {v:.1f} m"
+
+
+def free_length_paths(pb: AirProblem, max_loops: int,
+                      only: tuple[str, str, float, int, str] | None = None
+                      ) -> Iterator[AirPath]:
+    """The paths of the families (module docstring) whose length is ``pb.length`` (to 1 mm;
+    with ``pb.turn_sink`` the arcs count ``1 + turn_sink`` times), lazily: the smallest
+    parameter of each family, word, side and number of orbits (``only``: of the one
+    :attr:`AirPath.spec`)."""
+    r, e = pb.radius, pb.turn_sink
+    base = (pb.shortest_length() if e == 0.0 or pb.base is None
+            else pb.run + _length([(("", ""), p) for p in pb.base], e))
     if not base <= pb.length + _TOL:
         return
-    k_max = min(max_loops, int((pb.length - base) / (TWO_PI * r)) + 1)
+    orbit = TWO_PI * r * (1.0 + e)
+    k_max = min(max_loops, int((pb.length - base) / orbit) + 1)
     v_max = TWO_PI * r + 4.0 * r
     grid = v_max * np.linspace(0.0, 1.0, _SAMPLES) ** 1.5
-    for fam, word, side in family_specs():
-        lengths = np.array([_length(_family_prims(pb, fam, word, float(v), side)) for v in grid])
-        for k in range(k_max + 1):
-            need = pb.length - TWO_PI * r * k
+    specs = family_specs() if only is None else [only[:3]]
+    loops = range(k_max + 1) if only is None else (only[3],)
+    for fam, word, side in specs:
+        lengths = np.array([_length(_family_prims(pb, fam, word, float(v), side), e)
+                            for v in grid])
+        for k in loops:
+            need = pb.length - orbit * k
             res = lengths - need
             for j in range(len(grid) - 1):
                 if not (np.isfinite(res[j]) and np.isfinite(res[j + 1])) or res[j] * res[j + 1] > 0:
@@ -257,30 +290,42 @@ def free_length_paths(pb: AirProblem, max_loops: int) -> Iterator[AirPath]:
                 lo, hi, r_lo = float(grid[j]), float(grid[j + 1]), float(res[j])
                 for _ in range(_BISECTIONS):
                     mid = 0.5 * (lo + hi)
-                    r_mid = _length(_family_prims(pb, fam, word, mid, side)) - need
+                    r_mid = _length(_family_prims(pb, fam, word, mid, side), e) - need
                     if not math.isfinite(r_mid):
                         break
                     if (r_mid > 0) == (r_lo > 0):
                         lo, r_lo = mid, r_mid
                     else:
                         hi = mid
-                v = hi if abs(_length(_family_prims(pb, fam, word, hi, side)) - need) < abs(
+                v = hi if abs(_length(_family_prims(pb, fam, word, hi, side), e) - need) < abs(
                     r_lo) else lo
                 prims = _family_prims(pb, fam, word, v, side)
-                if prims is None or abs(_length(prims) - need) > _TOL:
+                if prims is None or abs(_length(prims, e) - need) > _TOL:
                     continue
-                name = (f"{word} S-turn cycle(s) {'right' if side > 0 else 'left'} first, radius +"
-                        if fam == "weave" else
-                        f"S-turn {'right' if side > 0 else 'left'}" if fam == "S" else
-                        f"turn away {'right' if side > 0 else 'left'} then {word}"
-                        if fam == "away" else f"{fam} {word}") + f" {v:.1f} m"
-                for where in (("first", "last") if k else ("",)):
+                wheres = ("first", "last") if k else ("",)
+                for where in (wheres if only is None else (only[4],)):
                     full = _with_loops(prims, k, where)
                     if full is not None:
                         suffix = (f", {k} orbit{'s' if k > 1 else ''} at the {where} turn"
                                   if k else "")
-                        yield AirPath(tuple(full), name + suffix, k, v)
+                        yield AirPath(tuple(full), _name(fam, word, side, v) + suffix, k, v,
+                                      (fam, word, side, k, where))
                 break  # the smallest parameter of this family and k
+
+
+def _stations(path: AirPath, spacing_deg: float
+              ) -> Iterator[tuple[tuple[str, str], Prim, float, Array]]:
+    """Each primitive with its label, the distance flown before it and the distances along it
+    of its sample points: arcs every ``spacing_deg`` of heading, lines by their end."""
+    s0 = 0.0
+    for label, prim in path.prims:
+        length = prim_length(prim)
+        if length <= 1e-9:
+            continue
+        m = max(1, math.ceil(math.degrees(prim[5]) / spacing_deg - 1e-9)) if prim[0] == "arc" \
+            else 1
+        yield label, prim, s0, np.linspace(0.0, length, m + 1)[1:]
+        s0 += length
 
 
 def ground_samples(path: AirPath, spacing_deg: float, speed: float, wind: Array
@@ -289,20 +334,21 @@ def ground_samples(path: AirPath, spacing_deg: float, speed: float, wind: Array
     times ``(M,)`` (s) and the label of each segment (``M - 1``): arcs every ``spacing_deg``
     of heading, lines by their ends (a straight line in the air is one over the ground)."""
     pts, times, labels = [np.asarray(path.prims[0][1][1], dtype=float)], [0.0], []
-    s0 = 0.0
-    for label, prim in path.prims:
-        length = prim_length(prim)
-        if length <= 1e-9:
-            continue
-        if prim[0] == "arc":
-            m = max(1, math.ceil(math.degrees(prim[5]) / spacing_deg - 1e-9))
-        else:
-            m = 1
-        s = np.linspace(0.0, length, m + 1)[1:]
+    for label, prim, s0, s in _stations(path, spacing_deg):
         xy, _ = sample_prim(prim, s)
         t = (s0 + s) / speed
         pts.extend(xy + np.outer(t, wind[:2]))
         times.extend(t)
-        labels.extend([label] * m)
-        s0 += length
+        labels.extend([label] * s.size)
     return np.array(pts), np.array(times), labels
+
+
+def sink_times(path: AirPath, spacing_deg: float, speed: float, turn_sink: float) -> Array:
+    """For the points of :func:`ground_samples`, the time (s) a straight glide at ``speed``
+    takes to sink as much: arcs count ``1 + turn_sink`` times their length."""
+    out, done = [0.0], 0.0
+    for _, prim, _, s in _stations(path, spacing_deg):
+        f = 1.0 + turn_sink if prim[0] == "arc" else 1.0
+        out.extend((done + f * s) / speed)
+        done += f * float(s[-1])
+    return np.array(out)

@@ -58,9 +58,12 @@ def aim_point(target: Target) -> Array:
 
 def approach(p0: Array, psi0: float, target: Target, envelope: GlideEnvelope, w: Array,
              s: PlannerSettings, budget: TurnBudget, chi_f: float, final_length: float,
-             brake: float) -> Approach | None:
+             brake: float, turn_sink: bool = False) -> Approach | None:
     """The air-frame problem at one brake (``None`` when the final track cannot be held or the
-    release is below the final entry)."""
+    release is below the final entry); with ``turn_sink`` its turns sink faster than the
+    straight glide by the budget's :meth:`~TurnBudget.sink_factor` at the planned rate (the
+    end is then placed for the time of a straight glide; :func:`planning.search` moves it to
+    the time of the path found)."""
     v = float(np.interp(brake, envelope.delta_s, envelope.horizontal_speed))
     sink = float(np.interp(brake, envelope.delta_s, envelope.sink_rate))
     u = _t(chi_f)
@@ -81,7 +84,9 @@ def approach(p0: Array, psi0: float, target: Target, envelope: GlideEnvelope, w:
     t_total = drop / sink
     pb = AirProblem(start=p0[:2].copy(), psi0=psi0, run=s.release_run,
                     end=fe[:2] - w[:2] * t_total, psi_f=psi_f,
-                    radius=budget.air_radius(v, brake), length=v * t_total)
+                    radius=budget.air_radius(v, brake), length=v * t_total,
+                    turn_sink=(budget.sink_factor(budget.plan_rate(brake), brake) - 1.0
+                               if turn_sink else 0.0))
     return Approach(pb, brake, v, sink, chi_f, g_f, fe, tuple(ends))
 
 

@@ -17,7 +17,7 @@ Positions are ``[N, E, U]`` in m, angles rad clockwise from north, winds north-e
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -26,7 +26,12 @@ import numpy.typing as npt
 from mpc_parafoil._checks import is_finite
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import TWO_PI, Array, _vec3
-from mpc_parafoil.guidance.air_path import AirPath, free_length_paths, ground_samples
+from mpc_parafoil.guidance.air_path import (
+    AirPath,
+    free_length_paths,
+    ground_samples,
+    sink_times,
+)
 from mpc_parafoil.guidance.approach import Approach, aim_point, approach, final_tracks
 from mpc_parafoil.guidance.envelope import GlideEnvelope, glide_limits
 from mpc_parafoil.guidance.path import PathDatabase
@@ -97,7 +102,9 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
         clearance = float(np.min(target.outside_distance(np.vstack([dense, pts]))))
         if clearance < s.facade_clearance:
             return None
-    alt = p0[2] - ap.sink * times
+    e = ap.problem.turn_sink
+    alt = p0[2] - ap.sink * (times if e == 0.0 else
+                             sink_times(air, 360.0 / s.polygon_sides, ap.airspeed, e))
     alt[-1] = ap.final_entry[2]
     wp = np.vstack([np.column_stack([pts, alt]), *ap.ends])
     try:
@@ -132,24 +139,50 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
                 objective=j, budget=budget)
 
 
+_DRIFT_ITERATIONS = 12
+
+
+def _paths(ap: Approach, w: Array, max_loops: int) -> Iterator[tuple[Approach, AirPath]]:
+    """The free-length paths of one approach; with turn sink, each moved to the end its own
+    flight time gives (``FE - w T``, ``T`` the path's length over the airspeed: the turns
+    shorten the time), solved again for the same family until the end moves by < 0.1 mm."""
+    for air in free_length_paths(ap.problem, max_loops):
+        if ap.problem.turn_sink == 0.0 or not np.any(w[:2]):
+            yield ap, air
+            continue
+        a, path = ap, air
+        for _ in range(_DRIFT_ITERATIONS):
+            end = ap.final_entry[:2] - w[:2] * (path.length / ap.airspeed)
+            if float(np.hypot(*(end - a.problem.end))) < 1e-4:
+                yield a, path
+                break
+            a = replace(ap, problem=replace(ap.problem, end=end))
+            nxt = next(free_length_paths(a.problem, max_loops, only=air.spec), None)
+            if nxt is None:
+                break
+            path = nxt
+
+
 def search(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
            s: PlannerSettings, budget: TurnBudget, time: float,
-           finals: tuple[float, ...] | None = None) -> tuple[Plan | None, bool]:
+           finals: tuple[float, ...] | None = None, turn_sink: bool = False
+           ) -> tuple[Plan | None, bool]:
     """The best plan (or ``None``) and whether any brake reached the final entry at all
-    (final lengths ``finals``, default ``final_length`` then ``min_final_length``)."""
+    (final lengths ``finals``, default ``final_length`` then ``min_final_length``; with
+    ``turn_sink`` the turns sink as :meth:`TurnBudget.sink_factor` says)."""
     reached, best = False, None
     for final_length in finals or dict.fromkeys((s.final_length, s.min_final_length)):
         for chi_f in final_tracks(target, p0, w, s):
             found = 0
             for brake in brake_order(envelope, chi_f, w, s.max_brake, s.target_authority):
                 ap = approach(p0, heading, target, envelope, w, s, budget, chi_f,
-                              final_length, brake)
+                              final_length, brake, turn_sink)
                 if ap is None or not ap.problem.shortest_length() <= ap.problem.length:
                     continue
                 reached = True
                 plans: list[Plan] = []
-                for air in free_length_paths(ap.problem, s.max_loops):
-                    q = _build(ap, air, p0, target, envelope, w, s, budget, time, heading)
+                for apx, air in _paths(ap, w, s.max_loops):
+                    q = _build(apx, air, p0, target, envelope, w, s, budget, time, heading)
                     if q is not None:
                         plans.append(q)
                         if len(plans) >= CANDIDATES:
@@ -263,7 +296,7 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
          envelope: GlideEnvelope, wind: npt.ArrayLike = (0.0, 0.0, 0.0),
          settings: PlannerSettings | None = None, *, time: float = 0.0,
          budget: TurnBudget | None = None,
-         final_lengths: Sequence[float] | None = None) -> Plan:
+         final_lengths: Sequence[float] | None = None, fallbacks: bool = True) -> Plan:
     """Plan a feasible path from a release point to a target (see the module docstring).
 
     Parameters
@@ -287,6 +320,11 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
     final_lengths : sequence of float, optional
         Final approach lengths to try in order, m (default ``settings.final_length`` then
         ``settings.min_final_length``; a re-plan from inside the final passes shorter ones).
+    fallbacks : bool
+        When the regular search, the full rate and the straight-in find nothing: turns at the
+        controllers' full rate where the planned rate reaches no final, then the turns' extra
+        sink in the altitude profile (default True; seconds of search, for the plan made
+        before the release: the re-planner's 1 Hz re-plans pass False).
 
     Returns
     -------
@@ -298,26 +336,49 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
     ------
     GuidanceError
         For malformed arguments, a wind the vehicle cannot make headway in, a release inside
-        the building, a target out of reach (with the change that would bring it in reach), or
-        a pattern gap: too high for the shortest paths and their S-turns, too low for one more
-        orbit (with the height that allows the orbit).
+        the building, a target out of reach (with the change that would bring it in reach;
+        with ``fallbacks``, also a release too high for the shortest paths and too low for a
+        full orbit at the full rate with the turns' sink, with the height that allows the
+        orbit), or without ``fallbacks`` such a pattern gap (``plan: ...``).
     """
     s, b, p0, w = _checked(release_position, release_heading, target, envelope, wind,
                            settings, time, budget)
     finals = _final_lengths(final_lengths)
-    found, reached = search(p0, float(release_heading), target, envelope, w, s, b, float(time),
-                            finals)
+    args = (p0, float(release_heading), target, envelope, w, s)
+    found, reached = search(*args, b, float(time), finals)
     if found is None and reached and b.margin > 0.0:
         # last resort: turns at the controller's full rate (no planner margin on it)
-        found, _ = search(p0, float(release_heading), target, envelope, w, s,
-                          replace(b, margin=0.0), float(time), finals)
+        found, _ = search(*args, replace(b, margin=0.0), float(time), finals)
         found = replace(found, last_resort=True) if found is not None else None
     if found is None:
-        found = straight_in(p0, float(release_heading), target, envelope, w, s, b, float(time),
-                            finals)
+        found = straight_in(*args, b, float(time), finals)
+    if found is None and fallbacks:
+        found, reached = _with_turn_sink(args, b, float(time), finals, reached)
     if found is not None:
         return found
     if not reached:
-        raise GuidanceError(reach_suggestion(p0, float(release_heading), target, envelope, w,
-                                             s, b))
-    raise GuidanceError(gap_message(p0, float(release_heading), target, envelope, w, s, b))
+        raise GuidanceError(reach_suggestion(*args, b))
+    raise GuidanceError(gap_message(*args, b, searched=fallbacks))
+
+
+def _with_turn_sink(args: tuple[Array, float, Target, GlideEnvelope, Array, PlannerSettings],
+                    b: TurnBudget, time: float, finals: tuple[float, ...] | None,
+                    reached: bool) -> tuple[Plan | None, bool]:
+    """What :func:`plan` tries when the straight-glide altitude profile finds nothing: turns
+    at the controller's full rate where the planned rate reaches no final (a last resort),
+    then the turns' extra sink in the profile (regular at the planned rate when the margined
+    glide range holds, then at the full rate as a last resort). Returns the plan and whether
+    any of these reached a final."""
+    full = replace(b, margin=0.0)
+    if not reached and b.margin > 0.0:
+        found, reached = search(*args, full, time, finals)
+        if found is not None:
+            return replace(found, last_resort=True), True
+    if b.turn_sink is None:
+        return None, reached
+    for budget in ((b, full) if b.margin > 0.0 else (b,)):
+        found, hit = search(*args, budget, time, finals, turn_sink=True)
+        reached = reached or hit
+        if found is not None:
+            return (found if budget is b else replace(found, last_resort=True)), True
+    return None, reached

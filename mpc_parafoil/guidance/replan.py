@@ -227,7 +227,8 @@ class Replanner:
         psi = self.start_heading(heading, current_plan, along, w)
         try:
             new = plan(p, psi, self.target, self.envelope, w, s, time=t,
-                       budget=self.budget or current_plan.budget, final_lengths=finals)
+                       budget=self.budget or current_plan.budget, final_lengths=finals,
+                       fallbacks=False)
         except GuidanceError as exc:
             self.events.append(ReplanEvent(float(t), why, False, str(exc)))
             return current_plan

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -99,9 +100,60 @@ def _orbit_fits(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
     return False
 
 
+def _gap_lengths(p0: Array, heading: float, target: Target, envelope: GlideEnvelope,
+                 w: Array, s: PlannerSettings, budget: TurnBudget
+                 ) -> tuple[float, float, float, float] | None:
+    """At the brake whose need is nearest the shortest path (16 brakes, the final track of
+    preference, the shortest final): the brake, the air path the descent needs, the
+    shortest path and the orbit's length, m."""
+    best = None
+    chi_f = final_tracks(target, p0, w, s)[0]
+    for brake in np.linspace(0.0, s.max_brake, 16):
+        ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, s.min_final_length,
+                      float(brake))
+        if ap is None or not math.isfinite(ap.problem.shortest_length()):
+            continue
+        excess = ap.problem.length - ap.problem.shortest_length()
+        if excess >= 0.0 and (best is None or excess < best[0]):
+            best = (excess, float(brake), ap.problem.length, ap.problem.shortest_length(),
+                    2.0 * math.pi * ap.problem.radius)
+    return None if best is None else best[1:]
+
+
 def gap_message(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
-                s: PlannerSettings, budget: TurnBudget) -> str:
-    """The refusal of a release in a pattern gap, with the height that fits a full orbit."""
+                s: PlannerSettings, budget: TurnBudget, searched: bool = True) -> str:
+    """The refusal of a release in a pattern gap (within reach of the shortest path, but no
+    path of the families between it and a full orbit has the length). When the full rate and
+    the turns' extra sink were ``searched`` too, as out of reach: a path of bounded curvature
+    between two poses this close cannot be stretched by more than a few metres without
+    turning through a full circle, and the release is too low for that circle; else as a
+    pattern gap of the planner. Names the height that fits a full orbit."""
+    if not searched:
+        return _pattern_gap(p0, heading, target, envelope, w, s, budget)
+    full = replace(budget, margin=0.0)
+    up = _smallest(lambda dh: _orbit_fits(p0 + np.array([0.0, 0.0, dh]), heading, target,
+                                          envelope, w, s, full), 0.0, 2000.0)
+    aim = target.centre if isinstance(target, WindowTarget) else target.position
+    dist, height = float(np.hypot(*(aim[:2] - p0[:2]))), float(p0[2] - aim[2])
+    where = f" clear of the facade by {s.facade_clearance:g} m" if isinstance(
+        target, WindowTarget) else ""
+    lengths = _gap_lengths(p0, heading, target, envelope, w, s, full)
+    why = ("" if lengths is None else
+           f" (at brake {lengths[0]:.2f} the descent needs {lengths[1]:.0f} m of air path, the "
+           f"shortest path to a {s.min_final_length:g} m final is {lengths[2]:.0f} m and a full "
+           f"orbit adds {lengths[3]:.0f} m)")
+    hint = (f"release at least {math.ceil(up)} m higher (room for a full orbit)" if up
+            else "release higher")
+    return (f"target: expected it within reach, got {dist:.1f} m away with {height:.1f} m of "
+            f"altitude in the wind {(np.round(w, 2) + 0.0).tolist()} m/s: too high for the "
+            f"shortest paths and too low for a full orbit, with turns of "
+            f"{math.degrees(full.controller_rate):.1f} deg/s or less and their extra sink no "
+            f"path{where} of a vehicle with this minimum turn radius has the length the "
+            f"altitude needs{why}; {hint}")
+
+
+def _pattern_gap(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
+                 s: PlannerSettings, budget: TurnBudget) -> str:
     up = _smallest(lambda dh: _orbit_fits(p0 + np.array([0.0, 0.0, dh]), heading, target,
                                           envelope, w, s, budget), 0.0, 2000.0)
     where = f" clear of the facade by {s.facade_clearance:g} m" if isinstance(
