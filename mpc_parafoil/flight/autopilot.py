@@ -42,6 +42,7 @@ from mpc_parafoil.guidance.lookahead import LookaheadCommand, LookaheadSettings,
 from mpc_parafoil.guidance.mean_wind import MeanWindEstimator, MeanWindSettings
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.planner import Plan, Replanner
+from mpc_parafoil.guidance.progress import PathProgress
 from mpc_parafoil.guidance.reference import (
     HeadingReference,
     heading_reference,
@@ -198,15 +199,18 @@ class MPCAutopilot:
         self.lookahead = lookahead or LookaheadSettings()
         self.reference_method = reference_method
         self.max_turn_rate = _turn_cap(model, budget, s.design_brake)
+        self.progress = PathProgress()
         self._u_prev = np.array([s.design_brake, 0.0])
 
-    def _guidance(self, estimate: Estimate, airspeed: float
+    def _guidance(self, estimate: Estimate, airspeed: float, along: tuple[float, float] | None
                   ) -> tuple[HeadingReference, LookaheadCommand]:
         s = self.mpc.settings
         ref = heading_reference(self.path, estimate, estimate.wind, airspeed, s.dt, s.horizon,
                                 method=self.reference_method,  # type: ignore[arg-type]
-                                settings=self.lookahead, max_turn_rate=self.max_turn_rate)
-        cmd = lookahead_command(self.path, estimate, estimate.wind, self.lookahead, airspeed)
+                                settings=self.lookahead, max_turn_rate=self.max_turn_rate,
+                                along_range=along)
+        cmd = lookahead_command(self.path, estimate, estimate.wind, self.lookahead, airspeed,
+                                along_range=along)
         return ref, cmd
 
     def _energy_brake(self, cmd: LookaheadCommand, estimate: Estimate) -> StepResult:
@@ -223,6 +227,7 @@ class MPCAutopilot:
         """Forget the previous flight."""
         self.mpc.reset()
         self.glide.reset()
+        self.progress.reset()
         self._u_prev = np.array([self.mpc.settings.design_brake, 0.0])
 
     def step(self, t: float, estimate: Estimate) -> AutopilotOutput:
@@ -236,11 +241,13 @@ class MPCAutopilot:
             Navigation output.
         """
         self.horizontal_airspeed = self.speed(float(self._u_prev[0]))
+        along = self.progress.window(self.path, estimate.x)
         try:
-            ref, cmd = self.speed.guide(lambda v: self._guidance(estimate, v),
+            ref, cmd = self.speed.guide(lambda v: self._guidance(estimate, v, along),
                                         self.horizontal_airspeed)
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
+        self.progress.update(self.path, cmd.along, estimate.x)
         lat = self.mpc.step(t, estimate, LateralReference(ref.heading, float(self._u_prev[1])))
         if self.glide_mode == "energy":
             lon = self._energy_brake(cmd, estimate)
@@ -285,6 +292,7 @@ class PolePlacementAutopilot:
         self.speed = _SpeedTable(model)
         self.horizontal_airspeed = self.speed(self.pp.settings.design_brake)
         self._last_brake = self.pp.settings.design_brake
+        self.progress = PathProgress()
         # glide ratio -> wind-axes alpha, on the branch from best glide to full brake
         polar = performance(model).speed_polar
         g = np.asarray(polar.glide_ratio)
@@ -297,6 +305,7 @@ class PolePlacementAutopilot:
     def reset(self) -> None:
         """Forget the previous flight."""
         self.pp.reset()
+        self.progress.reset()
         self._last_brake = self.pp.settings.design_brake
 
     def alpha_reference(self, air_glide_ratio: float) -> float:
@@ -322,11 +331,14 @@ class PolePlacementAutopilot:
             Navigation output.
         """
         self.horizontal_airspeed = self.speed(self._last_brake)
+        along = self.progress.window(self.path, estimate.x)
         try:
             cmd = self.speed.guide(lambda v: lookahead_command(
-                self.path, estimate, estimate.wind, self.lookahead, v), self.horizontal_airspeed)
+                self.path, estimate, estimate.wind, self.lookahead, v, along_range=along),
+                self.horizontal_airspeed)
         except GuidanceError as exc:
             return _hold(np.array([self._last_brake, 0.0]), str(exc))
+        self.progress.update(self.path, cmd.along, estimate.x)
         # the commanded ground glide ratio, through the air: scale by airspeed over groundspeed
         # (an aim point not below the vehicle asks for an infinite glide ratio: the flattest
         # glide of the polar, by the clipping in alpha_reference; so does a ground speed of
@@ -386,11 +398,13 @@ class NMPCAutopilot:
         self.speed = _SpeedTable(model)
         self.horizontal_airspeed = self.speed(0.5)
         self.max_turn_rate = _turn_cap(model, budget, 0.5)
+        self.progress = PathProgress()
         self._u_prev = np.array([0.5, 0.0])
 
     def reset(self) -> None:
         """Forget the previous flight."""
         self.nmpc.reset()
+        self.progress.reset()
         self._u_prev = np.array([0.5, 0.0])
 
     def step(self, t: float, estimate: Estimate) -> AutopilotOutput:
@@ -407,12 +421,14 @@ class NMPCAutopilot:
         # the brake the energy balance asks for sets the speed the references advance at (the
         # brake applied last would lock the loop at its own speed: a reference that advances at
         # the current speed penalizes any brake change in the along-track error)
+        along = self.progress.window(self.path, estimate.x)
         try:
             cmd = self.speed.guide(lambda v: lookahead_command(
-                self.path, estimate, estimate.wind, self.lookahead, v),
+                self.path, estimate, estimate.wind, self.lookahead, v, along_range=along),
                 self.speed(float(self._u_prev[0])))
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
+        self.progress.update(self.path, cmd.along, estimate.x)
         ds_ref = float(np.clip(self.speed.energy_brake(self.path, cmd, estimate, s.design_brake),
                                s.ds_min, s.ds_max))
         self.horizontal_airspeed = self.speed(ds_ref)
@@ -420,10 +436,11 @@ class NMPCAutopilot:
 
         def guidance(v: float) -> tuple[Any, Any]:
             pos = position_reference(self.path, estimate, estimate.wind, v, sink, s.dt,
-                                     s.horizon, settings=self.lookahead, beyond_end="extend")
+                                     s.horizon, settings=self.lookahead, beyond_end="extend",
+                                     along_range=along)
             head = heading_reference(self.path, estimate, estimate.wind, v, s.dt, s.horizon,
                                      settings=self.lookahead, max_turn_rate=self.max_turn_rate,
-                                     beyond_end="extend")
+                                     beyond_end="extend", along_range=along)
             return pos, head
 
         try:

@@ -382,10 +382,16 @@ class _Segments:
         return PathPoint(segment=i, along=along, cross=cross, altitude_error=pu - qu,
                          point=np.array([qn, qe, qu]), track=self.tracks[i])
 
-    def by_altitude(self, pn: float, pe: float, pu: float, window: float) -> PathPoint:
-        """:meth:`PathGeometry.locate_by_altitude` of a checked position."""
-        return self.path_point(pn, pe, pu, self.along_at_altitude(pu + window),
-                               self.along_at_altitude(pu - window))
+    def by_altitude(self, pn: float, pe: float, pu: float, window: float,
+                    along_range: tuple[float, float] | None = None) -> PathPoint:
+        """:meth:`PathGeometry.locate_by_altitude` of a checked position; with
+        ``along_range`` (m along the path, ``lo <= hi``) the search is also kept within it
+        (the range alone when the two do not overlap)."""
+        lo, hi = self.along_at_altitude(pu + window), self.along_at_altitude(pu - window)
+        if along_range is not None:
+            a, b = along_range
+            lo, hi = (max(lo, a), min(hi, b)) if max(lo, a) <= min(hi, b) else (a, b)
+        return self.path_point(pn, pe, pu, lo, hi)
 
 
 class _GeometryCache:

@@ -28,6 +28,7 @@ from mpc_parafoil.guidance.horizon import (
 from mpc_parafoil.guidance.inputs import (
     VehicleInput,
     check_airspeed,
+    check_along_range,
     fly_track,
     vehicle_input,
     wind_triangle_xy,
@@ -35,6 +36,7 @@ from mpc_parafoil.guidance.inputs import (
 )
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
 from mpc_parafoil.guidance.path import PathDatabase
+from mpc_parafoil.guidance.progress import PROGRESS_BOUNDS
 from mpc_parafoil.world.navigation import Estimate
 
 __all__ = ["METHODS", "HeadingReference", "heading_reference", "smoothed_track"]
@@ -145,9 +147,12 @@ def _los_track(seg: _Segments, pn: float, pe: float, s_lo: float, s_hi: float, k
 
 def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n: int,
              settings: LookaheadSettings, s0: float, max_turn_rate: float | None,
-             extend: bool = False) -> tuple[Array, ...]:
+             extend: bool = False, bounded: bool = False) -> tuple[Array, ...]:
     """Roll the line-of-sight law forward; with ``max_turn_rate`` the rolled-out heading turns
-    towards the law's heading at most that fast (rad/s) and the position follows the heading."""
+    towards the law's heading at most that fast (rad/s) and the position follows the heading.
+    ``bounded``: the rolled-out vehicle's path point advances as a
+    :class:`~mpc_parafoil.guidance.progress.PathProgress` allows (from what it moved), not
+    anywhere within the altitude window."""
     seg = geo._s
     k_a, l_min = settings.lookahead_altitude, settings.min_lookahead_distance
     window = along_window(geo, settings)
@@ -156,6 +161,11 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
     s_prev = s0
     h = dt / PURSUIT_SUBSTEPS
     where = "heading reference (pursuit)"
+    ahead = window
+    if bounded:  # the most one substep moves the vehicle along the path (PathProgress's rule)
+        back, slack, factor = PROGRESS_BOUNDS
+        window = back
+        ahead = slack + factor * h * (airspeed + math.hypot(wn, we))
 
     def heading_for(chi: float) -> float:
         out = wind_triangle_xy(chi, wn, we, airspeed)
@@ -163,7 +173,7 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
             out = fly_track(chi, veh.wind, airspeed, where)
         return out[0]
 
-    chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + window, k_a, l_min,
+    chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + ahead, k_a, l_min,
                                  extend)
     psi = wrap_near(heading_for(chi), veh.heading)
     if max_turn_rate is not None and veh.heading is not None:
@@ -172,7 +182,7 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
     headings, tracks, v_n, v_e, pos, alongs, crosses = ([] for _ in range(7))
     for _ in range(n):
         for _ in range(PURSUIT_SUBSTEPS):
-            chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + window, k_a,
+            chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + ahead, k_a,
                                          l_min, extend)
             want = wrap_near(heading_for(chi), psi)
             if limit is None:
@@ -185,7 +195,7 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
                 pn = pn + h * (airspeed * math.cos(mid) + wn)
                 pe = pe + h * (airspeed * math.sin(mid) + we)
                 psi += step
-        chi, s_prev, cross = _los_track(seg, pn, pe, s_prev - window, s_prev + window, k_a,
+        chi, s_prev, cross = _los_track(seg, pn, pe, s_prev - window, s_prev + ahead, k_a,
                                         l_min, extend)
         want = wrap_near(heading_for(chi), psi)
         if limit is None:
@@ -324,6 +334,7 @@ def heading_reference(
     lagrange_points: int = 3,
     max_turn_rate: float | None = None,
     beyond_end: Literal["hold", "extend"] = "hold",
+    along_range: tuple[float, float] | None = None,
 ) -> HeadingReference:
     """Desired heading ``psi_d[k]``, ``k = 1..N``, that follows the path over the horizon.
 
@@ -358,6 +369,9 @@ def heading_reference(
         follows the last segment's line extended (``"extend"``, ``method="pursuit"`` only: a
         window is flown through, and a horizon that reaches past it asks for the straight
         final, not a turn back).
+    along_range : (lo, hi), optional
+        Distances along the path, m, that the vehicle's path point is searched within (as in
+        :func:`~mpc_parafoil.guidance.lookahead.lookahead_command`).
 
     Returns
     -------
@@ -376,10 +390,12 @@ def heading_reference(
     veh = vehicle_input(estimate, wind)
     geo = path_geometry(path)
     pn, pe, pu = veh.position.tolist()
-    s0 = geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window).along
+    s0 = geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window,
+                            check_along_range(along_range)).along
     if method == "pursuit":
         psi, chi, vg, pos, along, cross = _pursuit(geo, veh, airspeed, dt, n, settings, s0,
-                                                   max_turn_rate, beyond_end == "extend")
+                                                   max_turn_rate, beyond_end == "extend",
+                                                   along_range is not None)
     else:
         psi, chi, vg, pos, along, cross = _lagrange(geo, veh, airspeed, dt, n, settings, s0,
                                                     lagrange_points)

@@ -19,6 +19,7 @@ from mpc_parafoil.world.navigation import Estimate
 __all__ = [
     "VehicleInput",
     "check_airspeed",
+    "check_along_range",
     "fly_track",
     "vehicle_input",
     "wind_triangle_xy",
@@ -42,6 +43,26 @@ def wrap_near(angle: float, reference: float | None) -> float:
     """
     ref = 0.0 if reference is None else reference
     return ref + (angle - ref + math.pi) % TWO_PI - math.pi
+
+def check_along_range(along_range: object) -> tuple[float, float] | None:
+    """``along_range`` as ``(lo, hi)`` floats in m along the path, or ``None``.
+
+    Parameters
+    ----------
+    along_range : (lo, hi) or None
+        Finite, ``lo <= hi``.
+    """
+    if along_range is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in along_range)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise GuidanceError(f"along_range: expected (lo, hi) in m along the path, "
+                            f"got {along_range!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise GuidanceError(f"along_range: expected finite lo <= hi in m, got ({lo}, {hi})")
+    return lo, hi
+
 
 @dataclass(frozen=True)
 class VehicleInput:

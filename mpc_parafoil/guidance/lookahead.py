@@ -46,7 +46,13 @@ from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.geometry import PathGeometry as PathGeometry
 from mpc_parafoil.guidance.geometry import path_geometry
 from mpc_parafoil.guidance.inputs import VehicleInput as VehicleInput
-from mpc_parafoil.guidance.inputs import check_airspeed, fly_track, vehicle_input, wrap_near
+from mpc_parafoil.guidance.inputs import (
+    check_airspeed,
+    check_along_range,
+    fly_track,
+    vehicle_input,
+    wrap_near,
+)
 from mpc_parafoil.guidance.inputs import wind_triangle_xy as wind_triangle_xy
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
 from mpc_parafoil.guidance.path import PathDatabase
@@ -141,6 +147,7 @@ def lookahead_command(
     wind: npt.ArrayLike | None = None,
     settings: LookaheadSettings | None = None,
     horizontal_airspeed: float | None = None,
+    along_range: tuple[float, float] | None = None,
 ) -> LookaheadCommand:
     """The seed's lookahead guidance (eqs. 6.2-6.4) with the heading that flies it in the wind.
 
@@ -159,6 +166,11 @@ def lookahead_command(
     horizontal_airspeed : float
         Horizontal airspeed of the vehicle, m/s (e.g. ``TrimPoint.horizontal_speed``).
         Required.
+    along_range : (lo, hi), optional
+        Distances along the path, m, that the vehicle's path point is searched within (with
+        the altitude window): the progress an autopilot allows since its last step, so that
+        the vehicle is not located on a later part of the path that passes near it (the far
+        side of an orbit it has not flown), e.g. from :class:`~mpc_parafoil.guidance.progress.PathProgress`.
 
     Returns
     -------
@@ -188,7 +200,8 @@ def lookahead_command(
     geo = path_geometry(path)
     seg = geo._s
     pn, pe, pu = p.tolist()
-    here = seg.by_altitude(pn, pe, pu, settings.locate_altitude_window)
+    here = seg.by_altitude(pn, pe, pu, settings.locate_altitude_window,
+                           check_along_range(along_range))
     h_aim = pu - settings.lookahead_altitude
     s_seed = seg.along_at_altitude(h_aim)
     s_min = min(here.along + settings.min_lookahead_distance, seg.total)

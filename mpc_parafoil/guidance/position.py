@@ -25,7 +25,12 @@ from mpc_parafoil.guidance.horizon import (
     track_ground_speed,
     unwrap_from,
 )
-from mpc_parafoil.guidance.inputs import VehicleInput, check_airspeed, vehicle_input
+from mpc_parafoil.guidance.inputs import (
+    VehicleInput,
+    check_airspeed,
+    check_along_range,
+    vehicle_input,
+)
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.world.navigation import Estimate
@@ -132,6 +137,7 @@ def position_reference(
     *,
     settings: LookaheadSettings | None = None,
     beyond_end: Literal["hold", "extend"] = "hold",
+    along_range: tuple[float, float] | None = None,
 ) -> PositionReference:
     """Path points the vehicle should be at over the horizon.
 
@@ -164,6 +170,9 @@ def position_reference(
         Only its locating window is used.
     beyond_end : {"hold", "extend"}
         What the reference does past the path's end.
+    along_range : (lo, hi), optional
+        Distances along the path, m, that the vehicle's path point is searched within (as in
+        :func:`~mpc_parafoil.guidance.lookahead.lookahead_command`).
 
     Returns
     -------
@@ -187,7 +196,8 @@ def position_reference(
     veh = vehicle_input(estimate, wind)
     geo = path_geometry(path)
     pn, pe, pu = veh.position.tolist()
-    s0 = geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window).along
+    s0 = geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window,
+                            check_along_range(along_range)).along
     positions, alongs, tracks, speeds = _roll_out(path, geo, veh, airspeed, s0, dt, n,
                                                   beyond_end == "extend")
     pos = np.array(positions, dtype=float)
