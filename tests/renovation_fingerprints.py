@@ -10,8 +10,8 @@ generation date line).
 The vehicle is ``warg-2006-seed-inertia`` (a frozen copy of today's default), so that changes of
 the default vehicle's data do not move the fingerprints.
 
-``python tests/renovation_fingerprints.py`` rewrites ``tests/data/renovation_baseline.json``; run
-it only on a commit whose numbers are the reference (it was recorded before the restructuring).
+``python tests/renovation_fingerprints.py --check`` compares with ``tests/data/renovation_baseline.json``
+and writes nothing; ``python tests/renovation_fingerprints.py`` rewrites it: run that only on a commit whose numbers are the reference (it was recorded before the restructuring).
 Entries were re-recorded since, each for a change of numbers made on purpose elsewhere:
 ``nmpc_osqp/pf_nmpc.c`` (the generated OSQP path maps the inaccurate infeasibility statuses as
 the shared status map does) and the ``lmpc_light_realistic`` drop (the EKF's prediction with
@@ -158,8 +158,27 @@ def fingerprints() -> dict[str, Any]:
             "libraries": library_fingerprints()}
 
 
-if __name__ == "__main__":
+def _main(argv: list[str]) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Record (or with --check compare) the fingerprints "
+                                             "of tests/data/renovation_baseline.json.")
+    ap.add_argument("--check", action="store_true",
+                    help="compare with the recorded file and write nothing (exit 1 on a change)")
+    args = ap.parse_args(argv)
     data = fingerprints()
+    if args.check:
+        recorded = json.loads(BASELINE.read_text())
+        changed = sorted(f"{group}/{name}" for group in ("drops", "libraries")
+                         for name in set(data[group]) | set(recorded[group])
+                         if data[group].get(name) != recorded[group].get(name))
+        print("\n".join(changed) if changed else "fingerprints unchanged", file=sys.stderr)
+        return 1 if changed else 0
     BASELINE.parent.mkdir(parents=True, exist_ok=True)
     BASELINE.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
     print(f"wrote {BASELINE}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))
