@@ -10,8 +10,10 @@ generation date line).
 The vehicle is ``warg-2006-seed-inertia`` (a frozen copy of today's default), so that changes of
 the default vehicle's data do not move the fingerprints.
 
-``python tests/renovation_fingerprints.py --check`` compares with ``tests/data/renovation_baseline.json``
-and writes nothing; ``python tests/renovation_fingerprints.py`` rewrites it: run that only on a commit whose numbers are the reference (it was recorded before the restructuring).
+``python tests/renovation_fingerprints.py --check`` compares with
+``tests/data/renovation_baseline.json`` and writes nothing; ``python
+tests/renovation_fingerprints.py`` rewrites it: run that only on a commit whose numbers are the
+reference (it was recorded before the restructuring).
 Entries were re-recorded since, each for a change of numbers made on purpose elsewhere:
 ``nmpc_osqp/pf_nmpc.c`` (the generated OSQP path maps the inaccurate infeasibility statuses as
 the shared status map does) and the ``lmpc_light_realistic`` drop (the EKF's prediction with
