@@ -170,7 +170,8 @@ def lookahead_command(
         Distances along the path, m, that the vehicle's path point is searched within (with
         the altitude window): the progress an autopilot allows since its last step, so that
         the vehicle is not located on a later part of the path that passes near it (the far
-        side of an orbit it has not flown), e.g. from :class:`~mpc_parafoil.guidance.progress.PathProgress`.
+        side of an orbit it has not flown), e.g. from
+        :class:`~mpc_parafoil.guidance.progress.PathProgress`.
 
     Returns
     -------
