@@ -8,7 +8,9 @@ facade plane and what explains the vertical one:
   entered the final (:class:`~mpc_parafoil.guidance.energy.EnergyState`; 0 flattest glide,
   1 steepest; outside [0, 1] the brake alone could no longer make it);
 * ``gust_final_m``: the vertical wind integrated over the final, m (positive: the air lifted
-  the vehicle that much);
+  the vehicle that much); ``gust_flight_m`` the same over the whole flight;
+* ``band_release_m``: half the width of the brake's band over the release plan's whole path,
+  m: the most the brake alone could ever take on either side of the middle;
 * ``band_final_m``: half the width of the brake's band over the final, m: what the brake can
   take on either side of the middle;
 * ``saturated_final``: the share of the final flown with the symmetric brake at 0 or 1;
@@ -59,6 +61,8 @@ def _row(seed: int, turbulence: str, controller: str, model, envelope, replan: b
     e = energy_state(plan.path, along0 + float(x0[0] - fe[0]), float(x0[2]), envelope, wind0)
     dt = np.diff(log.t, prepend=log.t[0])
     gust = float(np.sum(log.wind[k0:, 2] * dt[k0:]))
+    gust_flight = float(np.sum(log.wind[:, 2] * dt))
+    band0 = energy_state(plan.path, 0.0, float(log.x[0, 2]), envelope, plan.wind)
     ds = log.u_cmd[k0:, 0]
     events = log.meta.get("replans", [])
     failed = [ev for ev in events if not ev["success"]]
@@ -71,6 +75,8 @@ def _row(seed: int, turbulence: str, controller: str, model, envelope, replan: b
         "excess_at_final_m": round(e.excess, 2),
         "band_final_m": round(0.5 * (e.drop_steep - e.drop_flat), 2),
         "gust_final_m": round(gust, 2),
+        "gust_flight_m": round(gust_flight, 2),
+        "band_release_m": round(0.5 * (band0.drop_steep - band0.drop_flat), 2),
         "saturated_final": round(float(np.mean((ds <= 1e-3) | (ds >= 1 - 1e-3))), 3),
         "replans": sum(ev["success"] for ev in events),
         "replans_failed": len(failed),
@@ -99,6 +105,7 @@ def main(argv: list[str]) -> None:
             for k in seeds]
     v = np.array([r["vertical_m"] for r in rows], dtype=float)
     g = np.array([r["gust_final_m"] for r in rows])
+    gf = np.array([r["gust_flight_m"] for r in rows])
     ex = np.array([r["excess_at_final_m"] for r in rows])
     f = np.array([r["authority_at_final"] for r in rows])
     ok = np.isfinite(v)
@@ -109,6 +116,9 @@ def main(argv: list[str]) -> None:
         "median_abs_lateral_m": float(np.nanmedian(np.abs([r["lateral_m"] for r in rows]))),
         "corr_vertical_gust_final": float(np.corrcoef(v[ok], g[ok])[0, 1]),
         "corr_vertical_excess_at_final": float(np.corrcoef(v[ok], ex[ok])[0, 1]),
+        "corr_vertical_gust_flight": float(np.corrcoef(v[ok], gf[ok])[0, 1]),
+        "median_abs_gust_flight_m": float(np.median(np.abs(gf))),
+        "median_band_release_m": float(np.median([r["band_release_m"] for r in rows])),
         "share_final_entered_outside_band": float(np.mean((f < 0.0) | (f > 1.0))),
         "median_band_final_m": float(np.median([r["band_final_m"] for r in rows])),
         "median_abs_gust_final_m": float(np.median(np.abs(g))),
