@@ -88,6 +88,40 @@ def _hold(u: Array, reason: str) -> AutopilotOutput:
                            references={})
 
 
+def expected_updraft(updraft: float, height: float, airspeed: float, time_to_go: float
+                     ) -> float:
+    """The vertical wind to plan the rest of the glide with, m/s: the mean over the time to go
+    of a first-order vertical gust that is ``updraft`` now.
+
+    A vertical gust of the low-altitude Dryden model (MIL-F-8785C) has the length scale
+    ``L_w = h``, the height above the ground, so it decorrelates in ``tau = h / V`` (3-7 s at
+    20-60 m for warg-2006); its expected value ``T`` s ahead is ``w exp(-T / tau)``, and the
+    mean over the next ``T`` s is ``w (tau / T) (1 - exp(-T / tau))``. Planning the brake with
+    the gust of the moment (the estimate's vertical wind, the true one with perfect navigation)
+    steepens or flattens the whole remaining glide for a gust that is gone in a few seconds
+    (measured, 16 seeded light-turbulence default drops, lmpc: median |vertical| at the window
+    4.4 m with the gust of the moment, 4.0 m with this mean; 9 drops better, 6 worse).
+
+    Parameters
+    ----------
+    updraft : float
+        Vertical wind now, m/s (positive up).
+    height : float
+        Height above the ground, m (floored at 3 m).
+    airspeed : float
+        Airspeed the gust is flown through at, m/s.
+    time_to_go : float
+        Time to the end of the path, s (``inf``: the gust is not planned with at all).
+    """
+    tau = max(height, 3.0) / max(airspeed, 1e-3)
+    if not time_to_go > 0.0:
+        return updraft
+    if not math.isfinite(time_to_go):
+        return 0.0
+    x = time_to_go / tau
+    return updraft * (-math.expm1(-x)) / x
+
+
 class _SpeedTable:
     """Horizontal airspeed and sink of the straight glide at a symmetric brake (glide polar):
     the wind triangle needs the speed the vehicle flies now, not the design point's."""
@@ -112,13 +146,22 @@ class _SpeedTable:
             return guidance(float(self.speeds.max()))
 
     def energy_brake(self, path: PathDatabase, cmd: LookaheadCommand, estimate: Estimate,
-                     default: float) -> float:
+                     default: float, expected_gust: bool = True) -> float:
         """Brake for the ground glide ratio that ends the remaining path at its end altitude
-        (``default`` within 1 m of the end altitude or 5 m of the end)."""
+        (``default`` within 1 m of the end altitude or 5 m of the end), in the estimated
+        horizontal wind and the vertical wind expected over the time to go
+        (:func:`expected_updraft`; time to go and gust time constant at the polar's mean
+        horizontal airspeed), not the gust of the moment; with ``expected_gust=False`` the
+        estimate's vertical wind as it is."""
         remaining = max(path.length() - cmd.along, 0.0)
         drop = float(estimate.x[2] - path.bottom)
         if drop > 1.0 and remaining > 5.0:
-            return self.brake_for_ground_glide(remaining / drop, cmd.track, estimate.wind)
+            wind = np.array(estimate.wind, dtype=float)
+            speed = float(self.speeds.mean())  # the polar's mean horizontal airspeed
+            if expected_gust:
+                wind[2] = expected_updraft(float(wind[2]), float(estimate.x[2]), speed,
+                                           remaining / speed)
+            return self.brake_for_ground_glide(remaining / drop, cmd.track, wind)
         return default
 
     def brake_for_ground_glide(self, glide: float, track: float, wind: Array) -> float:
@@ -429,7 +472,12 @@ class NMPCAutopilot:
         except GuidanceError as exc:
             return _hold(self._u_prev, str(exc))
         self.progress.update(self.path, cmd.along, estimate.x)
-        ds_ref = float(np.clip(self.speed.energy_brake(self.path, cmd, estimate, s.design_brake),
+        # the vertical wind as estimated, not expected_updraft's mean over the time to go:
+        # measured on 8 seeded light-turbulence default drops, that mean leaves the NMPC's
+        # median |vertical| where it is (5.64 against 5.65 m) and doubles its median |lateral|
+        # (1.07 against 0.45 m), while it helps the linear MPC (module function's docstring)
+        ds_ref = float(np.clip(self.speed.energy_brake(self.path, cmd, estimate, s.design_brake,
+                                                       expected_gust=False),
                                s.ds_min, s.ds_max))
         self.horizontal_airspeed = self.speed(ds_ref)
         sink = float(np.interp(ds_ref, self.speed.brakes, self.speed.sinks))
