@@ -100,7 +100,8 @@ def expected_updraft(updraft: float, height: float, airspeed: float, time_to_go:
     the gust of the moment (the estimate's vertical wind, the true one with perfect navigation)
     steepens or flattens the whole remaining glide for a gust that is gone in a few seconds
     (measured, 16 seeded light-turbulence default drops, lmpc: median |vertical| at the window
-    4.4 m with the gust of the moment, 4.0 m with this mean; 9 drops better, 6 worse).
+    4.4 m with the gust of the moment, 4.0 m with this mean, mean 5.6 and 5.0 m; 9 drops
+    better, 6 worse; the median miss distance stays 4.5 m, the lateral moving 0.72 to 0.88 m).
 
     Parameters
     ----------
