@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -229,7 +230,8 @@ def test_gap_refused_as_out_of_reach_with_the_height_of_an_orbit(
     50 m and the altitude needs about 120 m of air path at the steepest brake; a path of
     bounded curvature between poses this close cannot be stretched that far without a full
     circle (177 m at the full rate). The refusal says so, the check finds no trajectory
-    either, and at the height it names the planner makes a regular plan."""
+    either, and at the height it names the planner makes a regular plan; so it does at the
+    distance farther out it names (where the shortest path is long enough at full brake)."""
     w = _wind(2.0, 180.0)
     p0, heading = _release(WINDOW, 60.0, 120.0, w, vehicle["v"])
     with pytest.raises(GuidanceError) as info:
@@ -237,10 +239,15 @@ def test_gap_refused_as_out_of_reach_with_the_height_of_an_orbit(
     msg = str(info.value)
     assert msg.startswith("target: expected it within reach") and "full orbit" in msg
     assert not vehicle["check"].check(p0, heading, WINDOW, w).flyable
-    up = float(msg.split("release at least ")[1].split(" m higher")[0])
+    up = float(re.search(r"at least (\d+) m higher \(room for a full orbit\)", msg)[1])
     high = plan(p0 + np.array([0.0, 0.0, up]), heading, WINDOW, vehicle["envelope"], w,
                 budget=vehicle["budget"])
     assert not high.last_resort
+    out = float(re.search(r"release at least (\d+) m farther out", msg)[1])
+    u = (WINDOW.centre[:2] - p0[:2]) / np.hypot(*(WINDOW.centre[:2] - p0[:2]))
+    far = plan(np.array([*(p0[:2] - out * u), p0[2]]), heading, WINDOW, vehicle["envelope"],
+               w, budget=vehicle["budget"])
+    far.path.validate(vehicle["envelope"], w, 0.0)
 
 
 def test_refusal_names_a_headwind_change(vehicle: dict[str, Any]) -> None:

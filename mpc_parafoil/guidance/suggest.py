@@ -100,6 +100,41 @@ def _orbit_fits(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
     return False
 
 
+def _straight_fits(p0: Array, heading: float, target: Target, envelope: GlideEnvelope,
+                   w: Array, s: PlannerSettings, budget: TurnBudget) -> bool:
+    """At the steepest planned brake the shortest path is at least as long as the air path the
+    altitude needs (the preferred final track, either final length): the release is then no
+    longer too high for a path without a loop."""
+    for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
+        chi_f = final_tracks(target, p0, w, s)[0]
+        ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, final_length,
+                      float(s.max_brake))
+        if ap is not None and ap.problem.shortest_length() >= ap.problem.length:
+            return True
+    return False
+
+
+def _burn_hints(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
+                s: PlannerSettings, budget: TurnBudget) -> list[str]:
+    """The changes that take the excess height away instead: the release moved away from the
+    target along the line to it, or lower (bisection, to 0.1 m)."""
+    aim = target.centre if isinstance(target, WindowTarget) else target.position
+    d = aim[:2] - p0[:2]
+    dist = float(np.hypot(*d))
+    u = d / dist if dist > 0 else np.array([1.0, 0.0])
+    out = []
+    far = _smallest(lambda dd: _straight_fits(np.array([*(p0[:2] - dd * u), p0[2]]), heading,
+                                              target, envelope, w, s, budget), 0.0, 2000.0)
+    if far is not None:
+        out.append(f"{math.ceil(far)} m farther out")
+    drop = float(p0[2] - aim[2])
+    low = _smallest(lambda dh: _straight_fits(p0 - np.array([0.0, 0.0, dh]), heading, target,
+                                              envelope, w, s, budget), 0.0, max(drop - 1.0, 0.0))
+    if low is not None and low > 0.0:
+        out.append(f"{math.ceil(low)} m lower")
+    return out
+
+
 def _gap_lengths(p0: Array, heading: float, target: Target, envelope: GlideEnvelope,
                  w: Array, s: PlannerSettings, budget: TurnBudget
                  ) -> tuple[float, float, float, float] | None:
@@ -142,8 +177,10 @@ def gap_message(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
            f" (at brake {lengths[0]:.2f} the descent needs {lengths[1]:.0f} m of air path, the "
            f"shortest path to a {s.min_final_length:g} m final is {lengths[2]:.0f} m and a full "
            f"orbit adds {lengths[3]:.0f} m)")
-    hint = (f"release at least {math.ceil(up)} m higher (room for a full orbit)" if up
-            else "release higher")
+    burn = _burn_hints(p0, heading, target, envelope, w, s, full)
+    orbit = f"at least {math.ceil(up)} m higher (room for a full orbit)" if up else ""
+    hint = "release " + (" or ".join([*(f"at least {b}" for b in burn), orbit] if burn else
+                                      [orbit]) if (burn or orbit) else "higher")
     return (f"target: expected it within reach, got {dist:.1f} m away with {height:.1f} m of "
             f"altitude in the wind {(np.round(w, 2) + 0.0).tolist()} m/s: too high for the "
             f"shortest paths and too low for a full orbit, with turns of "
