@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -150,6 +151,8 @@ def test_authority_along_the_path_and_json(plans: list[Any]) -> None:
         lo, hi = doc["turns"]["ground_radius_min_m"], doc["turns"]["ground_radius_max_m"]
         assert lo <= doc["turns"]["air_radius_m"] <= hi
         assert doc["turns"]["turn_rate_deg_s"] <= doc["turns"]["budget"]["controller_rate_deg_s"]
+        assert [seg["brake"] for seg in doc["segments"]] == [p.brake] * p.path.n_segments
+        assert doc["totals"]["brakes"] == [p.brake]
 
 
 # ---------------------------------------------------------------------------- coverage
@@ -221,6 +224,64 @@ def test_full_rate_fallback_plans_a_release_the_planned_rate_cannot_reach(
     assert np.max(rate) <= b.controller_rate * (1 + 1e-6)
     assert np.max(rate) > b.plan_rate(p.brake)  # faster than the planned rate: the fallback
     assert np.all(np.diff(p.path.waypoints[:, 2]) < 0.0)
+
+
+def _segment_kinematics(p: Plan, envelope: GlideEnvelope, brakes: Array
+                        ) -> tuple[Array, Array, Array]:
+    """From the waypoints and the polar alone: each segment flown at its stated brake takes
+    ``dt = drop / s(b)``; its air velocity is ``d / dt - w``. Returns the air speed over
+    ``V(b)``, the air heading and ``dt`` of each segment."""
+    wp = p.path.waypoints
+    v = np.interp(brakes, envelope.delta_s, envelope.horizontal_speed)
+    sink = np.interp(brakes, envelope.delta_s, envelope.sink_rate)
+    dt = -np.diff(wp[:, 2]) / sink
+    air = np.diff(wp[:, :2], axis=0) / dt[:, None] - p.wind[None, :2]
+    return np.hypot(*air.T) / v, np.unwrap(np.arctan2(air[:, 1], air[:, 0])), dt
+
+
+@pytest.mark.parametrize("frm", [150.0, 210.0], ids=["from-150", "from-210"])
+def test_two_brake_fallback_plans_what_one_brake_cannot(vehicle: dict[str, Any],
+                                                        frm: float) -> None:
+    """100 m up, 120 m out, 3.66 m/s quartering tailwind on final (from 150 and 210 deg): at
+    every brake, even at the controllers' full rate, the shortest path is longer than the air
+    path the altitude gives (refused before; the point-mass check flies it with the brake
+    varying along the path). With the last turn at a second brake it is planned, a last resort.
+    Checked from the waypoints and the polar alone: the altitude falls; every segment's glide
+    ratio is one some brake in [0, max_brake] flies on its track; every segment flown at the
+    brake the JSON states for it has that brake's airspeed (a 10 deg chord: at least
+    sin(5 deg) / 5 deg of it), and the air heading turns no faster than the budget allows at
+    the brakes on either side."""
+    env, b = vehicle["envelope"], vehicle["budget"]
+    s, w = PlannerSettings(), _wind(3.66, frm)
+    p0, heading = _release(WINDOW, 100.0, 120.0, w, vehicle["v"])
+    assert not within_reach(p0, heading, WINDOW, env, w, s, replace(b, margin=0.0))
+    p = plan(p0, heading, WINDOW, env, w, budget=b)
+    assert p.last_resort
+    p.path.validate(env, w, 0.0)
+    wp = p.path.waypoints
+    assert np.all(np.diff(wp[:, 2]) < 0.0)
+    doc = json.loads(json.dumps(p.to_dict()))
+    brakes = np.array([seg["brake"] for seg in doc["segments"]])
+    assert len(set(brakes.tolist())) == 2 and np.all((brakes >= 0) & (brakes <= s.max_brake))
+    assert [leg["brake"] for leg in doc["legs"]] == [
+        brakes[leg["first_segment"]] for leg in doc["legs"]]
+    grid = np.linspace(0.0, s.max_brake, 151)
+    v = np.interp(grid, env.delta_s, env.horizontal_speed)
+    sink = np.interp(grid, env.delta_s, env.sink_rate)
+    for g, chi in zip(p.path.required_glide_ratios(), p.path.segment_tracks(), strict=True):
+        w_t = w[0] * math.cos(chi) + w[1] * math.sin(chi)
+        w_n = -w[0] * math.sin(chi) + w[1] * math.cos(chi)
+        ground = (np.sqrt(v * v - w_n * w_n) + w_t) / sink
+        assert ground.min() * (1 - 1e-3) <= g <= ground.max() * (1 + 1e-3)
+    speed, psi, dt = _segment_kinematics(p, env, brakes)
+    chord = math.sin(math.radians(5.0)) / math.radians(5.0)
+    np.testing.assert_array_less(speed, 1 + 1e-6)
+    np.testing.assert_array_less(chord * (1 - 1e-6), speed)
+    rate = np.abs(np.diff(psi)) / (0.5 * (dt[:-1] + dt[1:]))
+    allowed = np.minimum(b.controller_rate, b.fraction * np.minimum(
+        [b.steady(x) for x in brakes[:-1]], [b.steady(x) for x in brakes[1:]]))
+    np.testing.assert_array_less(rate, allowed * (1 + 1e-6))
+    assert np.max(rate) > b.plan_rate(max(brakes))  # turns at the full rate: the last resort
 
 
 def test_gap_refused_as_out_of_reach_with_the_height_of_an_orbit(

@@ -37,6 +37,7 @@ from functools import cached_property
 
 import numpy as np
 
+from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import TWO_PI, Array, _n, _t
 from mpc_parafoil.guidance.dubins import (
     CSC,
@@ -49,7 +50,7 @@ from mpc_parafoil.guidance.dubins import (
 )
 
 __all__ = ["AirPath", "AirProblem", "family_specs", "free_length_paths", "ground_samples",
-           "sink_times"]
+           "profile_samples", "sink_times"]
 
 _SAMPLES = 24  # values of the free parameter per family before bisection
 _BISECTIONS = 30
@@ -120,6 +121,9 @@ class AirPath:
     spec : tuple
         ``(family, word, side, loops, where)``: what :func:`free_length_paths` solves again
         for this path (``only=``).
+    profile : tuple
+        ``(brake, airspeed, sink)`` of each primitive (brake, m/s, m/s) when the path is not
+        flown at one brake; empty (the default): every primitive at the approach's brake.
     """
 
     prims: tuple[tuple[tuple[str, str], Prim], ...]
@@ -127,6 +131,12 @@ class AirPath:
     loops: int
     extension: float
     spec: tuple[str, str, float, int, str] = ("", "", 0.0, 0, "")
+    profile: tuple[tuple[float, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.profile and len(self.profile) != len(self.prims):
+            raise GuidanceError(f"AirPath.profile: expected one (brake, airspeed, sink) per "
+                                f"primitive ({len(self.prims)}), got {len(self.profile)}")
 
     @property
     def length(self) -> float:
@@ -314,29 +324,36 @@ def free_length_paths(pb: AirProblem, max_loops: int,
 
 
 def _stations(path: AirPath, spacing_deg: float
-              ) -> Iterator[tuple[tuple[str, str], Prim, float, Array]]:
-    """Each primitive with its label, the distance flown before it and the distances along it
-    of its sample points: arcs every ``spacing_deg`` of heading, lines by their end."""
+              ) -> Iterator[tuple[tuple[str, str], Prim, float, Array, int]]:
+    """Each primitive with its label, the distance flown before it, the distances along it
+    of its sample points (arcs every ``spacing_deg`` of heading, lines by their end) and its
+    index in ``path.prims``."""
     s0 = 0.0
-    for label, prim in path.prims:
+    for i, (label, prim) in enumerate(path.prims):
         length = prim_length(prim)
         if length <= 1e-9:
             continue
         m = max(1, math.ceil(math.degrees(prim[5]) / spacing_deg - 1e-9)) if prim[0] == "arc" \
             else 1
-        yield label, prim, s0, np.linspace(0.0, length, m + 1)[1:]
+        yield label, prim, s0, np.linspace(0.0, length, m + 1)[1:], i
         s0 += length
 
 
 def ground_samples(path: AirPath, spacing_deg: float, speed: float, wind: Array
                    ) -> tuple[Array, Array, list[tuple[str, str]]]:
-    """Ground points ``(M, 2)`` of an air path flown at ``speed`` (m/s) in ``wind`` (m/s), their
-    times ``(M,)`` (s) and the label of each segment (``M - 1``): arcs every ``spacing_deg``
-    of heading, lines by their ends (a straight line in the air is one over the ground)."""
+    """Ground points ``(M, 2)`` of an air path flown at ``speed`` (m/s; with a
+    :attr:`AirPath.profile`, each primitive at its own) in ``wind`` (m/s), their times
+    ``(M,)`` (s) and the label of each segment (``M - 1``): arcs every ``spacing_deg`` of
+    heading, lines by their ends (a straight line in the air is one over the ground)."""
     pts, times, labels = [np.asarray(path.prims[0][1][1], dtype=float)], [0.0], []
-    for label, prim, s0, s in _stations(path, spacing_deg):
+    done = 0.0  # time flown before the primitive, s (with a profile)
+    for label, prim, s0, s, i in _stations(path, spacing_deg):
         xy, _ = sample_prim(prim, s)
-        t = (s0 + s) / speed
+        if path.profile:
+            t = done + s / path.profile[i][1]
+            done = float(t[-1])
+        else:
+            t = (s0 + s) / speed
         pts.extend(xy + np.outer(t, wind[:2]))
         times.extend(t)
         labels.extend([label] * s.size)
@@ -347,8 +364,21 @@ def sink_times(path: AirPath, spacing_deg: float, speed: float, turn_sink: float
     """For the points of :func:`ground_samples`, the time (s) a straight glide at ``speed``
     takes to sink as much: arcs count ``1 + turn_sink`` times their length."""
     out, done = [0.0], 0.0
-    for _, prim, _, s in _stations(path, spacing_deg):
+    for _, prim, _, s, _ in _stations(path, spacing_deg):
         f = 1.0 + turn_sink if prim[0] == "arc" else 1.0
         out.extend((done + f * s) / speed)
         done += f * float(s[-1])
     return np.array(out)
+
+
+def profile_samples(path: AirPath, spacing_deg: float) -> tuple[Array, Array]:
+    """For the points of :func:`ground_samples` of a path with a :attr:`AirPath.profile`, the
+    altitude lost since the start (m; each primitive sinks at its own rate for its length over
+    its own airspeed), and the brake of each segment (``M - 1``)."""
+    out, brakes, done = [0.0], [], 0.0
+    for _, _, _, s, i in _stations(path, spacing_deg):
+        brake, speed, sink = path.profile[i]
+        out.extend(done + sink * s / speed)
+        done = out[-1]
+        brakes.extend([brake] * s.size)
+    return np.array(out), np.array(brakes)

@@ -39,6 +39,8 @@ class Leg:
         Horizontal length over the ground, m.
     drop : float
         Altitude lost, m.
+    brake : float
+        Planned symmetric brake the leg is flown at (NaN: not stated).
     """
 
     kind: LegKind
@@ -47,12 +49,14 @@ class Leg:
     n_segments: int
     length: float
     drop: float
+    brake: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form."""
+        """JSON form (``brake`` ``None`` when not stated)."""
         return {"kind": self.kind, "name": self.name, "first_segment": self.first_segment,
                 "n_segments": self.n_segments, "length_m": self.length, "drop_m": self.drop,
-                "glide_ratio": self.length / self.drop}
+                "glide_ratio": self.length / self.drop,
+                "brake": self.brake if math.isfinite(self.brake) else None}
 
 
 @dataclass(frozen=True)
@@ -95,9 +99,10 @@ class Plan:
     time : float
         When the plan was made, s.
     brake : float
-        Planned symmetric brake (the whole path is planned at it).
+        Planned symmetric brake: of the whole path, or of a two-brake plan's release run and
+        final (``segment_brakes`` says which segments are flown at another).
     turn_rate : float
-        Planned turn rate, rad/s (the budget's ``plan_rate`` at ``brake``).
+        Planned turn rate at ``brake``, rad/s (the budget's ``plan_rate`` there).
     airspeed, sink_rate : float
         Straight-glide horizontal airspeed and sink at ``brake``, m/s.
     segment_authority : (S,) array
@@ -110,6 +115,11 @@ class Plan:
     budget : TurnBudget or None
         The turn-rate budget the plan was made with (its ``controller_rate`` is the reference's
         cap).
+    segment_brakes : (S,) array
+        Planned brake of each segment; empty: every segment at ``brake``.
+    other_brakes : tuple of (float, float, float)
+        ``(brake, airspeed, sink_rate)`` of each brake of ``segment_brakes`` other than
+        ``brake`` (m/s); empty for a plan at one brake.
     """
 
     path: PathDatabase
@@ -136,6 +146,36 @@ class Plan:
     last_resort: bool = False
     objective: float = math.nan
     budget: TurnBudget | None = field(default=None, repr=False)
+    segment_brakes: Array = field(default_factory=lambda: np.zeros(0), repr=False)
+    other_brakes: tuple[tuple[float, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        b = np.asarray(self.segment_brakes, dtype=float).ravel()
+        if b.size and (b.size != self.path.n_segments or not np.all(np.isfinite(b))):
+            raise GuidanceError(f"Plan.segment_brakes: expected none or {self.path.n_segments} "
+                                f"finite brakes (one per segment), got {b.size}")
+        object.__setattr__(self, "segment_brakes", b)
+
+    @property
+    def brakes(self) -> Array:
+        """Planned brake of each segment, ``(S,)``."""
+        if self.segment_brakes.size:
+            return self.segment_brakes
+        return np.full(self.path.n_segments, self.brake)
+
+    def brake_parts(self) -> list[dict[str, float]]:
+        """Each planned brake, ``brake`` first: its airspeed and sink (m/s), the turn rate
+        there (the budget's ``plan_rate``, deg/s), the air radius of its turns (m) and the
+        share of the path length flown at it."""
+        lengths, brakes = self.path.segment_lengths(), self.brakes
+        out = []
+        for b, v, sink in ((self.brake, self.airspeed, self.sink_rate), *self.other_brakes):
+            rate = self.budget.plan_rate(b) if self.budget is not None else self.turn_rate
+            out.append({"brake": float(b), "airspeed_m_s": float(v), "sink_rate_m_s": float(sink),
+                        "turn_rate_deg_s": math.degrees(rate), "air_radius_m": float(v / rate),
+                        "length_share": float(lengths[brakes == b].sum()
+                                              / max(float(lengths.sum()), 1e-12))})
+        return out
 
     @property
     def final_entry(self) -> Array:
@@ -144,10 +184,14 @@ class Plan:
 
     def ground_turn_radii(self) -> tuple[float, float]:
         """Smallest and largest radius of curvature of the planned turns over the ground, m:
-        ``(V -+ |w|)^2 / (V omega)`` on the upwind and downwind sides of a trochoid."""
+        ``(V -+ |w|)^2 / (V omega)`` on the upwind and downwind sides of a trochoid (over the
+        planned brakes)."""
         w = math.hypot(self.wind[0], self.wind[1])
-        v, om = self.airspeed, self.turn_rate
-        return (v - w) ** 2 / (v * om), (v + w) ** 2 / (v * om)
+        parts = [(self.airspeed, self.turn_rate)]
+        if self.budget is not None:
+            parts += [(v, self.budget.plan_rate(b)) for b, v, _ in self.other_brakes]
+        return (min((v - w) ** 2 / (v * om) for v, om in parts),
+                max((v + w) ** 2 / (v * om) for v, om in parts))
 
     def leg_of_segment(self, segment: int) -> Leg:
         """The leg that holds a segment index."""
@@ -158,15 +202,16 @@ class Plan:
                             f"got {segment}")
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: waypoints, legs, segments with their glide ratios, limits and brake
-        authority, the turn radii and rates, totals."""
+        """JSON form: waypoints, legs, segments with their glide ratios, limits, brake
+        authority and planned brake, the turn radii and rates (per planned brake), totals."""
         p = self.path
         segments = p.to_dict()["segments"]
         auth = self.segment_authority.tolist() if self.segment_authority.size else \
             [None] * len(segments)
-        for seg, (lo, hi), a in zip(segments, self.glide_limits.tolist(), auth, strict=True):
+        for seg, (lo, hi), a, b in zip(segments, self.glide_limits.tolist(), auth,
+                                       self.brakes.tolist(), strict=True):
             seg.update(kind=self.leg_of_segment(seg["index"]).kind, glide_min=lo, glide_max=hi,
-                       authority=a)
+                       authority=a, brake=b)
         g_lo, g_hi = self.ground_turn_radii()
         return {
             "target": self.target.to_dict(),
@@ -182,11 +227,13 @@ class Plan:
             "turns": {"air_radius_m": self.turn_radius,
                       "turn_rate_deg_s": math.degrees(self.turn_rate),
                       "ground_radius_min_m": g_lo, "ground_radius_max_m": g_hi,
+                      "by_brake": self.brake_parts(),
                       "budget": self.budget.to_dict() if self.budget is not None else None},
             "totals": {"length_m": p.length(), "drop_m": p.top - p.bottom,
                        "segments": p.n_segments, "loops": self.loops, "pattern": self.pattern,
                        "extension_m": self.extension, "authority": self.authority,
-                       "brake": self.brake, "airspeed_m_s": self.airspeed,
+                       "brake": self.brake, "brakes": [q["brake"] for q in self.brake_parts()],
+                       "airspeed_m_s": self.airspeed,
                        "sink_rate_m_s": self.sink_rate, "last_resort": self.last_resort,
                        "objective": self.objective, "turn_radius_m": self.turn_radius,
                        "final_track_deg": _deg(self.final_track),

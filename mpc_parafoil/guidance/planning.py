@@ -30,6 +30,7 @@ from mpc_parafoil.guidance.air_path import (
     AirPath,
     free_length_paths,
     ground_samples,
+    profile_samples,
     sink_times,
 )
 from mpc_parafoil.guidance.approach import Approach, aim_point, approach, final_tracks
@@ -40,6 +41,7 @@ from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.suggest import gap_message, reach_suggestion
 from mpc_parafoil.guidance.targets import GroundTarget, Target, WindowTarget
 from mpc_parafoil.guidance.turn_budget import TurnBudget
+from mpc_parafoil.guidance.two_brakes import two_brake_paths
 
 __all__ = ["brake_order", "objective", "plan", "search", "straight_in"]
 
@@ -96,6 +98,7 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
     pts, times, labels = ground_samples(air, 360.0 / s.polygon_sides, ap.airspeed, w)
     if float(np.hypot(*(pts[-1] - ap.final_entry[:2]))) > 1e-3:
         return None
+    brakes = np.full(len(labels), ap.brake)
     clearance = math.inf
     if isinstance(target, WindowTarget):
         dense, _, _ = ground_samples(air, 2.0, ap.airspeed, w)
@@ -103,9 +106,14 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
         if clearance < s.facade_clearance:
             return None
     e = ap.problem.turn_sink
-    alt = p0[2] - ap.sink * (times if e == 0.0 else
-                             sink_times(air, 360.0 / s.polygon_sides, ap.airspeed, e))
+    if air.profile:
+        lost, brakes = profile_samples(air, 360.0 / s.polygon_sides)
+        alt = p0[2] - lost
+    else:
+        alt = p0[2] - ap.sink * (times if e == 0.0 else
+                                 sink_times(air, 360.0 / s.polygon_sides, ap.airspeed, e))
     alt[-1] = ap.final_entry[2]
+    brakes = np.concatenate([brakes, np.full(len(ap.ends), ap.brake)])
     wp = np.vstack([np.column_stack([pts, alt]), *ap.ends])
     try:
         path = PathDatabase(wp)
@@ -120,12 +128,13 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
     legs: list[Leg] = []
     lengths, drops = path.segment_lengths(), -np.diff(wp[:, 2])
     for i, (kind, name) in enumerate(labels):
-        if legs and (legs[-1].kind, legs[-1].name) == (kind, name):
+        b = float(brakes[i])
+        if legs and (legs[-1].kind, legs[-1].name, legs[-1].brake) == (kind, name, b):
             last = legs[-1]
             legs[-1] = Leg(last.kind, name, last.first_segment, last.n_segments + 1,
-                           last.length + float(lengths[i]), last.drop + float(drops[i]))
+                           last.length + float(lengths[i]), last.drop + float(drops[i]), b)
         else:
-            legs.append(Leg(kind, name, i, 1, float(lengths[i]), float(drops[i])))  # type: ignore[arg-type]
+            legs.append(Leg(kind, name, i, 1, float(lengths[i]), float(drops[i]), b))  # type: ignore[arg-type]
     ref = float(np.hypot(*(aim_point(target)[:2] - p0[:2]))) + ap.problem.radius
     j = objective(path, auth, clearance, s, not regular, air.loops, ref)
     d0 = np.diff(wp[:2, :2], axis=0)[0]
@@ -136,7 +145,8 @@ def _build(ap: Approach, air: AirPath, p0: Array, target: Target, envelope: Glid
                 pattern=air.family, extension=air.extension, settings=s, time=time,
                 brake=ap.brake, turn_rate=budget.plan_rate(ap.brake), airspeed=ap.airspeed,
                 sink_rate=ap.sink, segment_authority=auth, last_resort=not regular,
-                objective=j, budget=budget)
+                objective=j, budget=budget, segment_brakes=brakes,
+                other_brakes=tuple(dict.fromkeys(q for q in air.profile if q[0] != ap.brake)))
 
 
 _DRIFT_ITERATIONS = 12
@@ -323,8 +333,9 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
     fallbacks : bool
         When the regular search, the full rate and the straight-in find nothing: turns at the
         controllers' full rate where the planned rate reaches no final, then the turns' extra
-        sink in the altitude profile (default True; seconds of search, for the plan made
-        before the release: the re-planner's 1 Hz re-plans pass False).
+        sink in the altitude profile, then the last turn at a second brake
+        (:mod:`~mpc_parafoil.guidance.two_brakes`) (default True; seconds of search, for the
+        plan made before the release: the re-planner's 1 Hz re-plans pass False).
 
     Returns
     -------
@@ -354,6 +365,8 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
         found = straight_in(*args, b, float(time), finals)
     if found is None and fallbacks:
         found, reached = _with_turn_sink(args, b, float(time), finals, reached)
+    if found is None and fallbacks:
+        found = _with_two_brakes(args, b, float(time), finals)
     if found is not None:
         return found
     if not reached:
@@ -382,3 +395,23 @@ def _with_turn_sink(args: tuple[Array, float, Target, GlideEnvelope, Array, Plan
         if found is not None:
             return (found if budget is b else replace(found, last_resort=True)), True
     return None, reached
+
+
+def _with_two_brakes(args: tuple[Array, float, Target, GlideEnvelope, Array, PlannerSettings],
+                     b: TurnBudget, time: float, finals: tuple[float, ...] | None
+                     ) -> Plan | None:
+    """What :func:`plan` tries last: the last turn of the pattern at a second brake
+    (:func:`~mpc_parafoil.guidance.two_brakes.two_brake_paths`), at the planned rate, then at
+    the controller's full rate as a last resort; the preferred final length first, the
+    smallest objective of a final length's candidates."""
+    p0, heading, target, envelope, w, s = args
+    for budget in ((b, replace(b, margin=0.0)) if b.margin > 0.0 else (b,)):
+        for final_length in finals or dict.fromkeys((s.final_length, s.min_final_length)):
+            best = None
+            for ap, air in two_brake_paths(*args, budget, final_length):
+                q = _build(ap, air, p0, target, envelope, w, s, budget, time, heading)
+                if q is not None and (best is None or q.objective < best.objective):
+                    best = q
+            if best is not None:
+                return best if budget is b else replace(best, last_resort=True)
+    return None
