@@ -20,6 +20,7 @@ import pytest
 from mpc_parafoil import build_model, load_vehicle, trim
 from mpc_parafoil.analysis.polar import glide_polar, turn_performance
 from mpc_parafoil.errors import GuidanceError
+from mpc_parafoil.guidance.air_path import AirPath
 from mpc_parafoil.guidance.envelope import GlideEnvelope, wind_triangle
 from mpc_parafoil.guidance.planner import (
     GroundTarget,
@@ -321,6 +322,16 @@ def test_argument_errors(vehicle: dict[str, Any]) -> None:
         plan([-100.0, 0.0, 80.0], 0.0, WINDOW, env, budget=1.0)  # type: ignore[arg-type]
     with pytest.raises(GuidanceError, match=r"PlannerSettings.min_final_length: expected at "):
         PlannerSettings(final_length=20.0, min_final_length=30.0)
+
+
+def test_brake_profile_errors(plans: list[Any]) -> None:
+    p = plans[0][0]
+    with pytest.raises(GuidanceError, match=r"Plan.segment_brakes: expected none or \d+ finite"):
+        replace(p, segment_brakes=np.zeros(2))
+    line = (("approach", "release run"), ("line", np.zeros(2), np.ones(2)))
+    with pytest.raises(GuidanceError, match=r"AirPath.profile: expected one \(brake, airspeed, "
+                                            r"sink\) per primitive \(1\), got 2"):
+        AirPath((line,), "x", 0, 0.0, profile=((0.0, 8.0, 3.0), (0.5, 7.0, 2.7)))
 
 
 # ---------------------------------------------------------------------------- re-planning
