@@ -321,6 +321,14 @@ def _check_options(method: str, lagrange_points: int, max_turn_rate: float | Non
     return max_turn_rate
 
 
+def _located(geo: PathGeometry, veh: VehicleInput, settings: LookaheadSettings,
+             along_range: object) -> float:
+    """Distance along the path of the vehicle's path point, m (altitude window and range)."""
+    pn, pe, pu = veh.position.tolist()
+    return geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window,
+                              check_along_range(along_range)).along
+
+
 def heading_reference(
     path: PathDatabase,
     estimate: Estimate | npt.ArrayLike,
@@ -370,8 +378,7 @@ def heading_reference(
         window is flown through, and a horizon that reaches past it asks for the straight
         final, not a turn back).
     along_range : (lo, hi), optional
-        Distances along the path, m, that the vehicle's path point is searched within (as in
-        :func:`~mpc_parafoil.guidance.lookahead.lookahead_command`).
+        Along-path range, m, to locate the vehicle in (as ``lookahead_command``'s).
 
     Returns
     -------
@@ -389,16 +396,11 @@ def heading_reference(
     max_turn_rate = _check_options(method, lagrange_points, max_turn_rate, beyond_end)
     veh = vehicle_input(estimate, wind)
     geo = path_geometry(path)
-    pn, pe, pu = veh.position.tolist()
-    s0 = geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window,
-                            check_along_range(along_range)).along
-    if method == "pursuit":
-        psi, chi, vg, pos, along, cross = _pursuit(geo, veh, airspeed, dt, n, settings, s0,
-                                                   max_turn_rate, beyond_end == "extend",
-                                                   along_range is not None)
-    else:
-        psi, chi, vg, pos, along, cross = _lagrange(geo, veh, airspeed, dt, n, settings, s0,
-                                                    lagrange_points)
+    s0 = _located(geo, veh, settings, along_range)
+    out = (_pursuit(geo, veh, airspeed, dt, n, settings, s0, max_turn_rate,
+                    beyond_end == "extend", along_range is not None) if method == "pursuit"
+           else _lagrange(geo, veh, airspeed, dt, n, settings, s0, lagrange_points))
+    psi, chi, vg, pos, along, cross = out
     heading = unwrap_from(psi, veh.heading)
     track = heading + _wrap_pi(chi - psi)
     return HeadingReference(
