@@ -23,12 +23,12 @@ from mpc_parafoil.guidance.horizon import (
     check_horizon,
     check_settings,
     freeze_arrays,
+    locate_vehicle,
     unwrap_from,
 )
 from mpc_parafoil.guidance.inputs import (
     VehicleInput,
     check_airspeed,
-    check_along_range,
     fly_track,
     vehicle_input,
     wind_triangle_xy,
@@ -161,10 +161,9 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
     s_prev = s0
     h = dt / PURSUIT_SUBSTEPS
     where = "heading reference (pursuit)"
-    ahead = window
+    behind = ahead = window
     if bounded:  # the most one substep moves the vehicle along the path (PathProgress's rule)
-        back, slack, factor = PROGRESS_BOUNDS
-        window = back
+        behind, slack, factor = PROGRESS_BOUNDS
         ahead = slack + factor * h * (airspeed + math.hypot(wn, we))
 
     def heading_for(chi: float) -> float:
@@ -173,7 +172,7 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
             out = fly_track(chi, veh.wind, airspeed, where)
         return out[0]
 
-    chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + ahead, k_a, l_min,
+    chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - behind, s_prev + ahead, k_a, l_min,
                                  extend)
     psi = wrap_near(heading_for(chi), veh.heading)
     if max_turn_rate is not None and veh.heading is not None:
@@ -182,7 +181,7 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
     headings, tracks, v_n, v_e, pos, alongs, crosses = ([] for _ in range(7))
     for _ in range(n):
         for _ in range(PURSUIT_SUBSTEPS):
-            chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - window, s_prev + ahead, k_a,
+            chi, s_prev, _c = _los_track(seg, pn, pe, s_prev - behind, s_prev + ahead, k_a,
                                          l_min, extend)
             want = wrap_near(heading_for(chi), psi)
             if limit is None:
@@ -195,7 +194,7 @@ def _pursuit(geo: PathGeometry, veh: VehicleInput, airspeed: float, dt: float, n
                 pn = pn + h * (airspeed * math.cos(mid) + wn)
                 pe = pe + h * (airspeed * math.sin(mid) + we)
                 psi += step
-        chi, s_prev, cross = _los_track(seg, pn, pe, s_prev - window, s_prev + ahead, k_a,
+        chi, s_prev, cross = _los_track(seg, pn, pe, s_prev - behind, s_prev + ahead, k_a,
                                         l_min, extend)
         want = wrap_near(heading_for(chi), psi)
         if limit is None:
@@ -321,14 +320,6 @@ def _check_options(method: str, lagrange_points: int, max_turn_rate: float | Non
     return max_turn_rate
 
 
-def _located(geo: PathGeometry, veh: VehicleInput, settings: LookaheadSettings,
-             along_range: object) -> float:
-    """Distance along the path of the vehicle's path point, m (altitude window and range)."""
-    pn, pe, pu = veh.position.tolist()
-    return geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window,
-                              check_along_range(along_range)).along
-
-
 def heading_reference(
     path: PathDatabase,
     estimate: Estimate | npt.ArrayLike,
@@ -396,7 +387,7 @@ def heading_reference(
     max_turn_rate = _check_options(method, lagrange_points, max_turn_rate, beyond_end)
     veh = vehicle_input(estimate, wind)
     geo = path_geometry(path)
-    s0 = _located(geo, veh, settings, along_range)
+    s0 = locate_vehicle(geo, veh, settings, along_range).along
     out = (_pursuit(geo, veh, airspeed, dt, n, settings, s0, max_turn_rate,
                     beyond_end == "extend", along_range is not None) if method == "pursuit"
            else _lagrange(geo, veh, airspeed, dt, n, settings, s0, lagrange_points))

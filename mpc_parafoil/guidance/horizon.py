@@ -16,8 +16,15 @@ import numpy.typing as npt
 
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.geometry import PathGeometry
-from mpc_parafoil.guidance.inputs import fly_track, wind_triangle_xy, wrap_near
+from mpc_parafoil.guidance.inputs import (
+    VehicleInput,
+    check_along_range,
+    fly_track,
+    wind_triangle_xy,
+    wrap_near,
+)
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
+from mpc_parafoil.guidance.path import PathPoint
 
 __all__ = [
     "advance_along",
@@ -26,6 +33,7 @@ __all__ = [
     "check_horizon",
     "check_settings",
     "freeze_arrays",
+    "locate_vehicle",
     "time_to_end",
     "track_ground_speed",
     "unwrap_from",
@@ -112,6 +120,28 @@ def along_window(geo: PathGeometry, settings: LookaheadSettings) -> float:
         The locating window, m of altitude.
     """
     return settings.locate_altitude_window * max(geo.max_glide_ratio, 1.0)
+
+
+def locate_vehicle(geo: PathGeometry, veh: VehicleInput, settings: LookaheadSettings,
+                   along_range: object = None) -> PathPoint:
+    """The vehicle's path point: the closest within ``settings.locate_altitude_window`` of its
+    altitude and, with ``along_range`` (checked by
+    :func:`~mpc_parafoil.guidance.inputs.check_along_range`), within that range along the path.
+
+    Parameters
+    ----------
+    geo : PathGeometry
+        The path.
+    veh : VehicleInput
+        The checked estimate.
+    settings : LookaheadSettings
+        Its locating window.
+    along_range : (lo, hi) or None
+        Distances along the path, m.
+    """
+    pn, pe, pu = veh.position.tolist()
+    return geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window,
+                              check_along_range(along_range))
 
 
 def track_ground_speed(track: float, wind: Array, wn: float, we: float, airspeed: float,

@@ -44,6 +44,7 @@ def wrap_near(angle: float, reference: float | None) -> float:
     ref = 0.0 if reference is None else reference
     return ref + (angle - ref + math.pi) % TWO_PI - math.pi
 
+
 def check_along_range(along_range: object) -> tuple[float, float] | None:
     """``along_range`` as ``(lo, hi)`` floats in m along the path, or ``None``.
 

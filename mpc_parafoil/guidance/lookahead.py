@@ -45,10 +45,10 @@ import numpy.typing as npt
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance.geometry import PathGeometry as PathGeometry
 from mpc_parafoil.guidance.geometry import path_geometry
+from mpc_parafoil.guidance.horizon import locate_vehicle
 from mpc_parafoil.guidance.inputs import VehicleInput as VehicleInput
 from mpc_parafoil.guidance.inputs import (
     check_airspeed,
-    check_along_range,
     fly_track,
     vehicle_input,
     wrap_near,
@@ -201,8 +201,7 @@ def lookahead_command(
     geo = path_geometry(path)
     seg = geo._s
     pn, pe, pu = p.tolist()
-    here = seg.by_altitude(pn, pe, pu, settings.locate_altitude_window,
-                           check_along_range(along_range))
+    here = locate_vehicle(geo, veh, settings, along_range)
     h_aim = pu - settings.lookahead_altitude
     s_seed = seg.along_at_altitude(h_aim)
     s_min = min(here.along + settings.min_lookahead_distance, seg.total)

@@ -21,6 +21,7 @@ from mpc_parafoil.guidance.horizon import (
     check_horizon,
     check_settings,
     freeze_arrays,
+    locate_vehicle,
     time_to_end,
     track_ground_speed,
     unwrap_from,
@@ -28,7 +29,6 @@ from mpc_parafoil.guidance.horizon import (
 from mpc_parafoil.guidance.inputs import (
     VehicleInput,
     check_airspeed,
-    check_along_range,
     vehicle_input,
 )
 from mpc_parafoil.guidance.lookahead_settings import LookaheadSettings
@@ -195,9 +195,7 @@ def position_reference(
         raise GuidanceError(f"beyond_end: expected 'hold' or 'extend', got {beyond_end!r}")
     veh = vehicle_input(estimate, wind)
     geo = path_geometry(path)
-    pn, pe, pu = veh.position.tolist()
-    s0 = geo._s.by_altitude(pn, pe, pu, settings.locate_altitude_window,
-                            check_along_range(along_range)).along
+    s0 = locate_vehicle(geo, veh, settings, along_range).along
     positions, alongs, tracks, speeds = _roll_out(path, geo, veh, airspeed, s0, dt, n,
                                                   beyond_end == "extend")
     pos = np.array(positions, dtype=float)

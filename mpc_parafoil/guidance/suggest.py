@@ -18,7 +18,7 @@ from dataclasses import replace
 import numpy as np
 
 from mpc_parafoil.guidance._common import Array, _deg
-from mpc_parafoil.guidance.approach import approach, final_tracks
+from mpc_parafoil.guidance.approach import aim_point, approach, final_tracks
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.targets import Target, WindowTarget
@@ -52,13 +52,19 @@ def _smallest(ok: Callable[[float], bool], lo: float, hi: float) -> float | None
     return hi
 
 
+def _line(p0: Array, target: Target) -> tuple[Array, float, float, Array]:
+    """The aim point, the horizontal distance (m) and the height (m) of the release above it,
+    and the unit vector ``[N, E]`` from the release towards it."""
+    aim = aim_point(target)
+    d = aim[:2] - p0[:2]
+    dist = float(np.hypot(*d))
+    return aim, dist, float(p0[2] - aim[2]), d / dist if dist > 0 else np.array([1.0, 0.0])
+
+
 def reach_suggestion(p0: Array, heading: float, target: Target, envelope: GlideEnvelope,
                      w: Array, s: PlannerSettings, budget: TurnBudget) -> str:
     """The refusal message: what is out of reach and the change that brings it in reach."""
-    aim = target.centre if isinstance(target, WindowTarget) else target.position
-    d = aim[:2] - p0[:2]
-    dist, height = float(np.hypot(*d)), float(p0[2] - aim[2])
-    u = d / dist if dist > 0 else np.array([1.0, 0.0])
+    _, dist, height, u = _line(p0, target)
 
     def reach(p: Array, wind: Array) -> bool:
         return within_reach(p, heading, target, envelope, wind, s, budget)
@@ -105,8 +111,8 @@ def _straight_fits(p0: Array, heading: float, target: Target, envelope: GlideEnv
     """At the steepest planned brake the shortest path is at least as long as the air path the
     altitude needs (the preferred final track, either final length): the release is then no
     longer too high for a path without a loop."""
+    chi_f = final_tracks(target, p0, w, s)[0]
     for final_length in dict.fromkeys((s.final_length, s.min_final_length)):
-        chi_f = final_tracks(target, p0, w, s)[0]
         ap = approach(p0, heading, target, envelope, w, s, budget, chi_f, final_length,
                       float(s.max_brake))
         if ap is not None and ap.problem.shortest_length() >= ap.problem.length:
@@ -118,16 +124,12 @@ def _burn_hints(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
                 s: PlannerSettings, budget: TurnBudget) -> list[str]:
     """The changes that take the excess height away instead: the release moved away from the
     target along the line to it, or lower (bisection, to 0.1 m)."""
-    aim = target.centre if isinstance(target, WindowTarget) else target.position
-    d = aim[:2] - p0[:2]
-    dist = float(np.hypot(*d))
-    u = d / dist if dist > 0 else np.array([1.0, 0.0])
+    _, _, drop, u = _line(p0, target)
     out = []
     far = _smallest(lambda dd: _straight_fits(np.array([*(p0[:2] - dd * u), p0[2]]), heading,
                                               target, envelope, w, s, budget), 0.0, 2000.0)
     if far is not None:
         out.append(f"{math.ceil(far)} m farther out")
-    drop = float(p0[2] - aim[2])
     low = _smallest(lambda dh: _straight_fits(p0 - np.array([0.0, 0.0, dh]), heading, target,
                                               envelope, w, s, budget), 0.0, max(drop - 1.0, 0.0))
     if low is not None and low > 0.0:
@@ -168,8 +170,7 @@ def gap_message(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
     full = replace(budget, margin=0.0)
     up = _smallest(lambda dh: _orbit_fits(p0 + np.array([0.0, 0.0, dh]), heading, target,
                                           envelope, w, s, full), 0.0, 2000.0)
-    aim = target.centre if isinstance(target, WindowTarget) else target.position
-    dist, height = float(np.hypot(*(aim[:2] - p0[:2]))), float(p0[2] - aim[2])
+    _, dist, height, _ = _line(p0, target)
     where = f" clear of the facade by {s.facade_clearance:g} m" if isinstance(
         target, WindowTarget) else ""
     lengths = _gap_lengths(p0, heading, target, envelope, w, s, full)
@@ -177,10 +178,10 @@ def gap_message(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
            f" (at brake {lengths[0]:.2f} the descent needs {lengths[1]:.0f} m of air path, the "
            f"shortest path to a {s.min_final_length:g} m final is {lengths[2]:.0f} m and a full "
            f"orbit adds {lengths[3]:.0f} m)")
-    burn = _burn_hints(p0, heading, target, envelope, w, s, full)
-    orbit = f"at least {math.ceil(up)} m higher (room for a full orbit)" if up else ""
-    hint = "release " + (" or ".join([*(f"at least {b}" for b in burn), orbit] if burn else
-                                      [orbit]) if (burn or orbit) else "higher")
+    options = [f"at least {b}" for b in _burn_hints(p0, heading, target, envelope, w, s, full)]
+    if up:
+        options.append(f"at least {math.ceil(up)} m higher (room for a full orbit)")
+    hint = "release " + (" or ".join(options) if options else "higher")
     return (f"target: expected it within reach, got {dist:.1f} m away with {height:.1f} m of "
             f"altitude in the wind {(np.round(w, 2) + 0.0).tolist()} m/s: too high for the "
             f"shortest paths and too low for a full orbit, with turns of "
