@@ -10,9 +10,10 @@ Hessian, the same NLP). The Gauss-Newton SQP took 14-38 iterations there and sto
 Why: Gauss-Newton drops the curvature of the dynamics weighted by their multipliers (that of
 the residuals is small), and the full-step Gauss-Newton iteration (what RTI repeats) then
 contracts at the spectral radius of ``I - G^{-1} E`` on the free inputs (``G``, ``E`` the
-condensed Gauss-Newton and exact Hessians at the optimum, :func:`gauss_newton_rate`): 0.90 on
-the last of the problems, 1.11 on the first, where the RTI on the frozen problem cannot
-converge. The exact-Hessian RTI converges on both, and so does the RTI with Gauss-Newton plus
+condensed Gauss-Newton and exact Hessians at the optimum, :func:`gauss_newton_rate`). With
+the brake weight ``r_ds = 0.1`` of the earlier default it is 0.92 on the last of the problems and
+1.11 on the first, where the RTI on the frozen problem cannot converge; with today's
+``r_ds = 1`` (curvature the Gauss-Newton Hessian holds exactly) 0.51-0.59 on all twelve. The exact-Hessian RTI converges on both, and so does the RTI with Gauss-Newton plus
 the dynamics' curvature by one Euler step per interval (``hessian="euler"``).
 """
 
@@ -102,14 +103,32 @@ def _rti_errors(mpc: NonlinearMPC, prob: tuple[np.ndarray, ...], w_opt: np.ndarr
     return np.array(errors)
 
 
-def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, sqp) -> None:
+def _observed_rate(errors: np.ndarray) -> float:
+    """Geometric rate of ``errors`` over the last two thirds of the calls above the roundoff
+    floor (1e-9): a linear fixed-point iteration near its fixed point."""
+    above = np.flatnonzero(errors > 1e-9)
+    lo, hi = int(above[len(above) // 3]), int(above[-1])
+    assert hi - lo >= 10, f"too few calls above the roundoff floor: {errors}"
+    return math.exp(math.log(errors[hi] / errors[lo]) / (hi - lo))
+
+
+OLD_WEIGHTS = {"r_ds": 0.1}  # before r_ds = 1: a Gauss-Newton rate above 1 on the first problem
+
+
+@pytest.mark.parametrize("weights", [{}, OLD_WEIGHTS], ids=["default", "r_ds_0.1"])
+def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, weights) -> None:
     """RTI from the SQP's start on a frozen problem: where the Gauss-Newton rate at the
-    optimum is below 1 (the last problem) its distance to the optimum falls geometrically at
-    that rate (a linear fixed-point iteration near its fixed point); where it is above 1 (the
-    first) it does not converge; the exact-Hessian RTI converges on both (Newton)."""
-    gn = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1))
-    ex = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, hessian="exact"))
-    eu = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, hessian="euler"))
+    optimum is below 1 its distance to the optimum falls geometrically at that rate (a linear
+    fixed-point iteration near its fixed point); where it is above 1 it does not converge; the
+    exact-Hessian RTI converges on both (Newton). With the default weights the rate is below 1
+    on the first and the last problem (the brake weight ``r_ds = 1`` is curvature the
+    Gauss-Newton Hessian holds exactly); with ``r_ds = 0.1`` it is above 1 on the first."""
+    sqp = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="sqp", **weights))
+    gn = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, **weights))
+    ex = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, hessian="exact",
+                                           **weights))
+    eu = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1, hessian="euler",
+                                           **weights))
     rates = {}
     for k in (STEPS - 1, 0):
         prob = problems[k]
@@ -126,15 +145,19 @@ def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, sqp) -> None:
         # Gauss-Newton rate's computation with its Hessian, docs/controllers.md): 1e-5 in 8
         e_eu = _rti_errors(eu, prob, w_opt, 8)
         assert e_eu[-1] < 1e-5 * e_eu[0], f"Euler-curvature RTI, problem {k}: {e_eu}"
-        if k == 0:
-            assert rates[k] > 1.0
+        if rates[k] > 1.0:
             assert e_gn[-10:].min() > 1e-2, "a rate above 1: no convergence to the optimum"
         else:
-            assert 0.5 < rates[k] < 1.0
+            assert 0.3 < rates[k] < 1.0
             assert e_gn[-1] < 0.01 * e_gn[0], f"no contraction: {e_gn}"
-            assert np.all(e_gn[10::10] < e_gn[:-10:10]), "not falling over every 10 calls"
-            observed = math.exp(math.log(e_gn[-1] / e_gn[20]) / (RTI_CALLS - 21))
+            live = e_gn[:int(np.flatnonzero(e_gn > 1e-9)[-1]) + 1]
+            assert np.all(live[10::10] < live[:-10:10]), "not falling over every 10 calls"
+            observed = _observed_rate(e_gn)
             assert abs(observed - rates[k]) < 0.03, (observed, rates[k])
+    if weights:
+        assert rates[0] > 1.0 and rates[STEPS - 1] < 1.0
+    else:
+        assert max(rates.values()) < 0.7, rates
 
 
 def test_exact_hessian_is_the_derivative_of_the_lagrangian_gradient(rigid6) -> None:

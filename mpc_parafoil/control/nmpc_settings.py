@@ -88,7 +88,11 @@ class NMPCSettings:
         the crab angle the guidance assumed); ``heading``: they are headings, compared with
         ``psi``.
     r_ds, r_da : float
-        Weights on ``delta_s - design_brake`` and on ``delta_a``.
+        Weights on ``delta_s`` minus its centre (``ds_ref`` of the step, the guidance's
+        energy feedforward brake in the closed loop; ``design_brake`` without one) and on
+        ``delta_a``. ``r_ds = 1`` holds the brake near the energy balance's: with 0.1 the
+        NMPC let the brake go to 0 in turns for the faster turn of the faster glide and
+        arrived high (docs/controllers.md, "Defaults").
     r_rate_ds, r_rate_da : float
         Weights on the change of each input per step.
     terminal_weight : float
@@ -155,7 +159,7 @@ class NMPCSettings:
     q_alt: float = 0.05
     q_heading: float = 1.0
     heading_error: Literal["course", "heading"] = "course"
-    r_ds: float = 0.1
+    r_ds: float = 1.0
     r_da: float = 0.05
     r_rate_ds: float = 1.0
     r_rate_da: float = 1.0
