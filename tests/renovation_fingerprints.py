@@ -38,6 +38,11 @@ on a bound to the last bit); the other drops, the OSQP NMPC's and the linear MPC
 did not move. Both NMPC libraries' files and the OSQP NMPC's rows and steps were re-recorded
 when the RK4 sub-step chained its Jacobians in SX (``nmpc_rk4_sub(x, u, wind, A, B)``; the
 OSQP twin's steps move in the last bits); the DAQP NMPC's steps and the drops did not move.
+Both NMPC libraries (files, rows, steps), the ``nmpc_perfect`` drop and the linear MPC's
+``pf_lmpc.h`` (the shared info struct's comment on ``sqp_iterations``) were re-recorded when the
+RTI's cold start was bounded (``cold_iterations = 3`` on the first ``cold_steps = 4`` steps, in
+Python and in the C): the drop's window errors moved by 4e-7 and 5e-6 m; the other drops, the
+controller steps and the linear MPC's library C did not move.
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 

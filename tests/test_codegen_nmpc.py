@@ -147,6 +147,17 @@ def test_header_layouts_match_the_settings(
     assert common.GeneratedLibrary.load(lib.folder) == lib
 
 
+def test_source_bounds_the_cold_start_as_the_settings(
+        built: tuple[common.GeneratedLibrary, dict[str, list[str]]], mpc: NonlinearMPC) -> None:
+    """The C's cold start iterates at most ``cold_budget`` times, as the Python RTI (the
+    parity test's iteration counts then match on the first, cold, step too)."""
+    source = (built[0].folder / "pf_nmpc.c").read_text()
+    assert re.findall(r"^#define COLD_SQP (\d+)$", source, re.M) == [
+        str(mpc.settings.cold_budget)]
+    assert mpc.settings.cold_budget == mpc.settings.cold_iterations == 3
+    assert re.findall(r"^#define COLD_STEPS (\d+)$", source, re.M) == [str(mpc.settings.cold_steps)]
+
+
 def test_rejects_other_solvers(rigid6: ParafoilModel, tmp_path: Path) -> None:
     with pytest.raises(common.CodegenError, match="expected 'rti' for code generation"):
         gen.generate(NonlinearMPC(rigid6, NMPCSettings(horizon=3, solver="sqp",

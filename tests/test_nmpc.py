@@ -240,6 +240,11 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"design_brake": 1.2}, r"NMPCSettings\.design_brake: expected"),
     ({"solver": "qrqp"}, r"NMPCSettings\.solver: expected 'rti', 'sqp' or 'ipopt'"),
     ({"max_iter": 0}, r"NMPCSettings\.max_iter: expected"),
+    ({"cold_iterations": -1}, r"NMPCSettings\.cold_iterations: expected a valid value "
+     r"\(an integer >= 0.*got -1"),
+    ({"cold_iterations": 2.5}, r"NMPCSettings\.cold_iterations: expected.*got 2\.5"),
+    ({"cold_steps": 0}, r"NMPCSettings\.cold_steps: expected a valid value "
+     r"\(an integer >= 1.*got 0"),
     ({"time_limit": -1.0}, r"NMPCSettings\.time_limit: expected"),
     ({"kkt_tol": 0.0}, r"NMPCSettings\.kkt_tol: expected"),
     ({"qp_max_iter": 0}, r"NMPCSettings\.qp_max_iter: expected"),
@@ -253,7 +258,8 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
      r"NMPCSettings\.hessian: expected 'exact' only"),
 ], ids=["dt_zero", "dt_nan", "horizon_zero", "horizon_float", "substeps_negative",
         "q_heading_negative", "r_ds_zero", "no_da_weight", "da_max", "ds_box", "rate_da",
-        "phi_max", "slack_l2", "design_brake", "solver", "max_iter", "time_limit", "kkt_tol",
+        "phi_max", "slack_l2", "design_brake", "solver", "max_iter", "cold_iterations_negative",
+        "cold_iterations_float", "cold_steps_zero", "time_limit", "kkt_tol",
         "qp_max_iter", "compile", "bool_weight", "qp_polish", "heading_error", "hessian",
         "hessian_ipopt", "hessian_osqp"])
 def test_settings_validation(kwargs: dict, match: str) -> None:
@@ -264,6 +270,15 @@ def test_settings_validation(kwargs: dict, match: str) -> None:
 def test_polishing_by_solver() -> None:
     assert not NMPCSettings(solver="rti").polish and NMPCSettings(solver="sqp").polish
     assert NMPCSettings(solver="rti", qp_polish=True).polish
+
+
+def test_cold_budget_by_solver() -> None:
+    """The cold start's budget: ``cold_iterations`` for the RTI, within ``max_iter``, all of
+    ``max_iter`` when 0 and for the SQP (which iterates to convergence every call)."""
+    assert NMPCSettings(cold_iterations=3).cold_budget == 3
+    assert NMPCSettings(cold_iterations=3, max_iter=2).cold_budget == 2
+    assert NMPCSettings(cold_iterations=0, max_iter=40).cold_budget == 40
+    assert NMPCSettings(solver="sqp", cold_iterations=3).cold_budget == 50
 
 
 def test_hessian_by_solver() -> None:

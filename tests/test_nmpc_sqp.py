@@ -137,6 +137,49 @@ def test_rti_contracts_at_the_gauss_newton_rate(rigid6, problems, sqp) -> None:
             assert abs(observed - rates[k]) < 0.03, (observed, rates[k])
 
 
+COLD = 3  # cold-start iterations of the bounded cold start's test
+
+
+@pytest.mark.parametrize("cold_steps", [1, 3], ids=["cold_start_only", "three_steps"])
+def test_bounded_cold_start_then_rti_contracts_at_the_gauss_newton_rate(
+        rigid6, problems, sqp, cold_steps: int) -> None:
+    """``cold_iterations = COLD`` on the frozen last problem: the cold start (and the
+    ``cold_steps - 1`` calls after it) stops after COLD full Gauss-Newton steps, not converged
+    (``SOLVED_INACCURATE``), each later RTI call is one more step of the same fixed-point map,
+    so after ``j`` calls the iterate is the one-iteration RTI's after as many iterations in
+    all; the first input then approaches the SQP's at the Gauss-Newton rate at the optimum
+    (the spectral radius of ``I - G^{-1} E``, computed from the Hessians, not the iterates)."""
+    prob = problems[STEPS - 1]
+    sqp.reset()
+    rs = sqp.solve(*prob)
+    assert rs.status is SolveStatus.SOLVED and sqp._w is not None and sqp._exact is not None
+    w_opt, u_opt = sqp._w.copy(), rs.u.copy()
+    one = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1))
+    rate = gauss_newton_rate(one, sqp._exact, w_opt, sqp._params(*prob))
+    assert 0.5 < rate < 1.0
+    e_one = _rti_errors(one, prob, w_opt, RTI_CALLS)
+    bounded = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, cold_iterations=COLD,
+                                                cold_steps=cold_steps))
+    assert bounded.settings.cold_budget == COLD
+    calls = RTI_CALLS - (COLD - 1) * cold_steps
+    e_w, e_u, its = [], [], []
+    for j in range(calls):
+        r = bounded.solve(*prob, shift=False)
+        assert r.fallback.value == "none" and r.info["cold_start"] == (j == 0)
+        if j < cold_steps:
+            assert r.status is SolveStatus.SOLVED_INACCURATE
+        its.append(r.iterations)
+        e_w.append(float(np.max(np.abs(bounded._w - w_opt))))
+        e_u.append(float(np.max(np.abs(r.u - u_opt))))
+    assert its == [COLD] * cold_steps + [1] * (calls - cold_steps)
+    np.testing.assert_allclose(e_w, e_one[np.cumsum(its) - 1], rtol=1e-6, atol=1e-12,
+                               err_msg="bounded cold start + RTI vs one-iteration RTI")
+    e_u_arr = np.array(e_u)
+    assert e_u_arr[-1] < 0.01 * e_u_arr[0], f"first input not approaching the SQP's: {e_u}"
+    observed = math.exp(math.log(e_u_arr[-1] / e_u_arr[20]) / (calls - 21))
+    assert abs(observed - rate) < 0.03, (observed, rate)
+
+
 def test_exact_hessian_is_the_derivative_of_the_lagrangian_gradient(rigid6) -> None:
     """The QP Hessian of ``hessian="exact"`` against central differences of the gradient of
     the Lagrangian, ``grad f + J_g' lambda + J_c' y``, all from the same linearization, at a

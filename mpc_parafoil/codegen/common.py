@@ -520,7 +520,7 @@ typedef struct {{
     int fallback;           /* PF_{up}_FALLBACK_* */
     int iterations;         /* {iterations} */
     int sqp_iterations;     /* outer iterations: SQP iterations of the NMPC step (1, or up to
-                               max_iter from a cold start); 1 for the linear MPC */
+                               cold_iterations from a cold start); 1 for the linear MPC */
     int fallbacks;          /* steps that applied a fallback since init (reset keeps it) */
     double cost;            /* objective value of the solution (NaN on a fallback) */
     double primal_residual; /* solver primal residual (NaN on a fallback) */

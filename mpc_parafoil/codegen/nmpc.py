@@ -3,7 +3,8 @@
 The library ``pf_nmpc`` does, every step, what :meth:`NonlinearMPC.solve` does with
 ``solver="rti"``: build the initial guess (cold: the rollout of the last input; warm: the
 previous solution shifted by one step), linearize, solve the QP, take the full step (one SQP
-iteration; from a cold start SQP iterations up to ``max_iter`` until converged), and accept it
+iteration; from a cold start, and on the ``cold_steps - 1`` steps after it, SQP iterations
+until converged, at most :attr:`NMPCSettings.cold_budget`), and accept it
 or fall back. The C for
 
 * with ``qp_solver="daqp"`` (the default), ``pf_nmpc_terms(w, p)`` (cost, gradient,
@@ -297,7 +298,8 @@ def generate(mpc: NonlinearMPC, folder: Path, vehicle: str = "") -> GeneratedLib
         finite_all=FINITE_ALL_C, support=SUPPORT_C, accept=ACCEPT_C,
         prefix=PREFIX, ng=pb.n_defects, nc=pb.n_constraints,
         nnzp=pb.hessian_sparsity.nnz(), nnza=A.nnz(),
-        step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
+        step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol),
+        cold_iterations=s.cold_budget, cold_steps=s.cold_steps,
         cl=c_array("cl_", pb.c_lower), cu=c_array("cu_", pb.c_upper),
         a_colind=c_array("a_colind_", A.colind(), "int"),
         a_row=c_array("a_row_", A.row(), "int"),
@@ -357,7 +359,8 @@ def _generate_daqp(mpc: NonlinearMPC, folder: Path, vehicle: str) -> GeneratedLi
         accept=ACCEPT_C, condense=CONDENSE_C,
         ng=pb.n_defects, nc=pb.n_constraints, nzc=nzc, ngen=len(gen), nms=nms, nnzp=P.nnz(),
         nnzj=J.nnz(), iwind=NX + ref_layout(mpc)["wind"][0],
-        step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol), max_iter=s.max_iter,
+        step_tol=repr(s.step_tol), kkt_tol=repr(s.kkt_tol),
+        cold_iterations=s.cold_budget, cold_steps=s.cold_steps,
         iter_limit=s.qp_max_iter, rows=c_array("rows_", rows, "int"),
         shift=c_array("shift_", shift, "int"),
         gen_of=c_array("gen_of_", gen_of, "int"), box_nz=c_array("box_nz_", box_nz, "int"),

@@ -41,7 +41,8 @@ def state_c(funcs: list[Any], work_in: tuple[str, int] | None = None) -> str:
             f"static casadi_real *res_[{most('sz_res')}];\n"
             f"static casadi_int iw_[{most('sz_iw')}];\n"
             f"{work}"
-            "static int have_w_ = 0;\nstatic int plan_start_ = 0;\nstatic int plan_len_ = 0;\n"
+            "static int have_w_ = 0;\nstatic int boost_left_ = 0;\nstatic int plan_start_ = 0;\n"
+            "static int plan_len_ = 0;\n"
             "static int fallbacks_ = 0;\n")
 
 
@@ -88,7 +89,8 @@ static void initial_guess(void)
 
 /* start a step: the info counters, the input check (fallback when non-finite), the parameters
    [x, ref] and the initial guess; *n_it is the number of SQP iterations of the step (real-time
-   iteration: one, to convergence from a cold start). Returns 0 when the input was rejected. */
+   iteration: one; at most COLD_SQP, fewer when converged, from a cold start and on the
+   COLD_STEPS - 1 steps after it). Returns 0 when the input was rejected. */
 static int begin_step(const double *x, const double *ref, double *u, pf_nmpc_info *info,
                       int *n_it)
 {
@@ -100,7 +102,15 @@ static int begin_step(const double *x, const double *ref, double *u, pf_nmpc_inf
     }
     memcpy(p_, x, PF_NMPC_NX * sizeof(double));
     memcpy(p_ + PF_NMPC_NX, ref, PF_NMPC_NREF * sizeof(double));
-    *n_it = have_w_ ? 1 : MAX_SQP;
+    if (!have_w_) {
+        boost_left_ = COLD_STEPS - 1;
+        *n_it = COLD_SQP;
+    } else if (boost_left_ > 0) {
+        boost_left_--;
+        *n_it = COLD_SQP;
+    } else {
+        *n_it = 1;
+    }
     initial_guess();
     return 1;
 }
@@ -306,7 +316,8 @@ SOURCE = Template("""/* pf_nmpc.c: the NMPC real-time iteration (pf_nmpc.h). Gen
 #define IS PF_NMPC_Z_S
 #define STEP_TOL ${step_tol}
 #define KKT_TOL ${kkt_tol}
-#define MAX_SQP ${max_iter}
+#define COLD_SQP ${cold_iterations}
+#define COLD_STEPS ${cold_steps}
 
 ${cl}
 ${cu}

@@ -217,7 +217,8 @@ SOURCE = Template("""/* pf_nmpc.c: the NMPC RTI step, condensed QP on DAQP. Gene
 #define IWIND ${iwind}
 #define STEP_TOL ${step_tol}
 #define KKT_TOL ${kkt_tol}
-#define MAX_SQP ${max_iter}
+#define COLD_SQP ${cold_iterations}
+#define COLD_STEPS ${cold_steps}
 #define PC_IN_M ${pc_in_m}
 #define QP_ITER_LIMIT ${iter_limit}
 

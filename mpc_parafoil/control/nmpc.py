@@ -37,7 +37,8 @@ accuracy. The whole linearization is one CasADi Function, compiled to C with
 
 * ``"rti"``: one iteration per call (real-time iteration) from the previous solution shifted by
   one step (the last state extended by one interval at the last input), except from a cold
-  start (the first call, after ``reset`` or a fallback), which iterates like ``"sqp"``; status
+  start (the first call, after ``reset`` or a fallback) and the ``cold_steps - 1`` calls after
+  it, which iterate up to ``cold_iterations`` times (:attr:`NMPCSettings.cold_budget`); status
   ``SOLVED`` only if the KKT test already holds after the step, else ``SOLVED_INACCURATE`` (a
   usable, not converged, solution).
 * ``"sqp"``: steps until ``|d|_inf <= step_tol`` or both residuals ``<= kkt_tol``, each step

@@ -120,6 +120,21 @@ class NMPCSettings:
         ``"sqp"`` on DAQP, else ``gauss-newton`` (IPOPT has its own exact Hessian).
     max_iter : int
         SQP (or IPOPT) iteration budget per call.
+    cold_iterations : int
+        ``"rti"`` only: the iteration budget of a cold start (the first call, after ``reset``
+        or a fallback), at most ``max_iter``, which stops earlier when converged; 0 gives it
+        ``max_iter`` (to convergence, the earlier default). The real-time iterations of the
+        following steps carry on contracting toward the optimum. Default 3: to convergence
+        the cold start at release took 13-153 ms on seeds 0-23 at load 4-6 (up to the 50
+        iterations: where the Gauss-Newton rate exceeds 1 it does not converge), 3
+        iterations 4-14 ms (docs/controllers.md, "Cold start").
+    cold_steps : int
+        ``"rti"`` only: the number of steps, from a cold start on, that iterate up to
+        :attr:`cold_budget` (each stops earlier when converged); after them one iteration per
+        step. 1: the cold start alone. Default 4: with the cold start alone bounded to 3
+        iterations the median lateral error at the facade of light-turbulence drops (seeds
+        8-23) rose from 0.93 m (to convergence) to 1.21 m; with 4 steps of up to 3 (12
+        iterations over the first second) it is 0.84 m, the slowest step unchanged.
     time_limit : float
         Wall-time budget per call, s (0: none). SQP stops with ``TIME_LIMIT``; IPOPT gets it as
         ``max_wall_time``.
@@ -173,6 +188,8 @@ class NMPCSettings:
     solver: Solver = "rti"
     hessian: Literal["gauss-newton", "exact", "euler"] | None = None
     max_iter: int = 50
+    cold_iterations: int = 3
+    cold_steps: int = 4
     time_limit: float = 0.0
     kkt_tol: float = 1e-6
     step_tol: float = 1e-9
@@ -184,7 +201,7 @@ class NMPCSettings:
 
     def __post_init__(self) -> None:
         ints = ("horizon", "substeps", "integrator_steps", "newton_iterations", "max_iter",
-                "qp_max_iter")
+                "cold_iterations", "cold_steps", "qp_max_iter")
         checks: dict[str, tuple[str, Callable[[Any], bool]]] = {
             "dt": ("> 0 s", lambda v: v > 0.0), "horizon": (f"an integer in [1, {MAX_HORIZON}]",
                                                      lambda v: 1 <= v <= MAX_HORIZON),
@@ -206,6 +223,8 @@ class NMPCSettings:
             "design_brake": ("in [ds_min, ds_max]",
                              lambda v: self.ds_min <= v <= self.ds_max),
             "max_iter": ("an integer >= 1", lambda v: v >= 1),
+            "cold_iterations": ("an integer >= 0", lambda v: v >= 0),
+            "cold_steps": ("an integer >= 1", lambda v: v >= 1),
             "time_limit": (">= 0 s", lambda v: v >= 0), "kkt_tol": ("> 0", lambda v: v > 0),
             "step_tol": ("> 0", lambda v: v > 0),
             "qp_max_iter": ("an integer >= 1", lambda v: v >= 1),
@@ -252,6 +271,14 @@ class NMPCSettings:
     def polish(self) -> bool:
         """Whether OSQP polishes (``qp_polish``, or by the solver when ``None``)."""
         return self.solver != "rti" if self.qp_polish is None else self.qp_polish
+
+    @property
+    def cold_budget(self) -> int:
+        """Iteration budget of a cold start: ``cold_iterations`` for ``"rti"`` (at most
+        ``max_iter``; ``max_iter`` when 0), ``max_iter`` for ``"sqp"``."""
+        if self.solver == "rti" and self.cold_iterations > 0:
+            return min(self.cold_iterations, self.max_iter)
+        return self.max_iter
 
     @property
     def resolved_hessian(self) -> str:

@@ -42,6 +42,7 @@ class NMPCIterations:
     settings: NMPCSettings
     fallbacks: int
     _w: Array | None
+    _boost_left: int = 0  # steps after a cold start that still iterate up to cold_budget
     _y: Array | None
     _plan: Array | None
     _cqp: CondensedQP | None
@@ -74,8 +75,14 @@ class NMPCIterations:
     def _solve_sqp(self, w: Array, p: Array, t0: float, cold: bool = False) -> StepResult:
         s = self.settings
         # RTI: one iteration per call, except from a cold start (no previous solution), which
-        # iterates to convergence like SQP (the usual RTI initialization)
-        n_it = 1 if s.solver == "rti" and not cold else s.max_iter
+        # iterates like SQP up to its own budget (cold_iterations; the RTI contracts after it)
+        # (and the cold_steps - 1 steps after it, while the RTI catches up)
+        if cold:
+            self._boost_left = s.cold_steps - 1
+        boost = cold or self._boost_left > 0
+        if not cold and self._boost_left > 0:
+            self._boost_left -= 1
+        n_it = s.cold_budget if boost else (1 if s.solver == "rti" else s.max_iter)
         status, qp_iters, info = SolveStatus.MAX_ITER, 0, {}
         it = 0
         prim = dual = cost = float("nan")
