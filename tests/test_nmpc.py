@@ -78,7 +78,9 @@ def test_rti_converges_to_sqp(rigid6: ParafoilModel, glide: TrimPoint, sqp: Nonl
     sqp.reset()
     r_sqp = sqp.solve(x0, ref, hd, (1.0, 0.5, 0.0), (0.5, 0.0))
     assert r_sqp.status is SolveStatus.SOLVED
-    rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="rti", **SOLVER_WEIGHTS))
+    # cold_steps = 1: one iteration per call right after the cold start (the RTI measured here)
+    rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="rti", cold_steps=1,
+                                            **SOLVER_WEIGHTS))
     xa, refa, hda = _problem(glide, 0.0, 0.0)
     first = rti.solve(xa, refa, hda, (0.0, 0.0, 0.0), (0.5, 0.0))
     assert first.info["cold_start"] and first.status is SolveStatus.SOLVED
@@ -178,6 +180,25 @@ def test_fallbacks_counted(rigid6: ParafoilModel, glide: TrimPoint, sqp: Nonline
     r = tiny.solve(x0, ref, hd)
     assert r.status is SolveStatus.MAX_ITER and r.fallback is Fallback.SAFE_COMMAND
     assert tiny.fallbacks == 1
+
+
+def test_cold_start_after_a_fallback_is_bounded(rigid6: ParafoilModel, glide: TrimPoint
+                                                ) -> None:
+    """A fallback forgets the solution: the next step is a cold start again, of at most
+    ``cold_iterations`` (here 2), and so are the ``cold_steps - 1`` (here 1) after it, then
+    one iteration per step; a far-off problem (0.4 rad of heading error) uses each budget."""
+    s = NMPCSettings(dt=DT, horizon=N, cold_iterations=2, cold_steps=2, **SOLVER_WEIGHTS)
+    rti = NonlinearMPC(rigid6, s)
+    x0, ref, hd = _problem(glide, 0.4, 0.05)
+    bad = ref.copy()
+    bad[0, 3] = np.nan
+    for round_ in range(2):  # at release, then after the fallback
+        steps = [rti.solve(x0, ref, hd) for _ in range(4)]
+        assert [r.iterations for r in steps] == [2, 2, 1, 1], f"round {round_}"
+        assert [r.info["cold_start"] for r in steps] == [True, False, False, False]
+        assert all(r.status is SolveStatus.SOLVED_INACCURATE for r in steps[:2])
+        assert rti.solve(x0, bad, hd).fallback is Fallback.SHIFTED_PLAN
+    assert rti.fallbacks == 2
 
 
 def test_condensed_qp_matches_the_sparse_qp(rigid6: ParafoilModel, glide: TrimPoint) -> None:
