@@ -125,16 +125,16 @@ class NMPCSettings:
         or a fallback), at most ``max_iter``, which stops earlier when converged; 0 gives it
         ``max_iter`` (to convergence, the earlier default). The real-time iterations of the
         following steps carry on contracting toward the optimum. Default 3: to convergence
-        the cold start at release took 13-153 ms on seeds 0-23 at load 4-6 (up to the 50
+        the cold start at release took 13-182 ms on seeds 0-31 at load 4-6 (up to the 50
         iterations: where the Gauss-Newton rate exceeds 1 it does not converge), 3
-        iterations 4-14 ms (docs/controllers.md, "Cold start").
+        iterations 5-14 ms (docs/controllers.md, "Cold start").
     cold_steps : int
         ``"rti"`` only: the number of steps, from a cold start on, that iterate up to
         :attr:`cold_budget` (each stops earlier when converged); after them one iteration per
         step. 1: the cold start alone. Default 4: with the cold start alone bounded to 3
         iterations the median lateral error at the facade of light-turbulence drops (seeds
-        8-23) rose from 0.93 m (to convergence) to 1.21 m; with 4 steps of up to 3 (12
-        iterations over the first second) it is 0.84 m, the slowest step unchanged.
+        8-31) rose from 1.36 m (to convergence) to 1.57 m; with 4 steps of up to 3 (12
+        iterations over the first second) it is 0.98 m, no step slower.
     time_limit : float
         Wall-time budget per call, s (0: none). SQP stops with ``TIME_LIMIT``; IPOPT gets it as
         ``max_wall_time``.
