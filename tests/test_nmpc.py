@@ -78,7 +78,9 @@ def test_rti_converges_to_sqp(rigid6: ParafoilModel, glide: TrimPoint, sqp: Nonl
     sqp.reset()
     r_sqp = sqp.solve(x0, ref, hd, (1.0, 0.5, 0.0), (0.5, 0.0))
     assert r_sqp.status is SolveStatus.SOLVED
-    rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="rti", **SOLVER_WEIGHTS))
+    # cold_steps = 1: one iteration per call right after the cold start (the RTI measured here)
+    rti = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, solver="rti", cold_steps=1,
+                                            **SOLVER_WEIGHTS))
     xa, refa, hda = _problem(glide, 0.0, 0.0)
     first = rti.solve(xa, refa, hda, (0.0, 0.0, 0.0), (0.5, 0.0))
     assert first.info["cold_start"] and first.status is SolveStatus.SOLVED
@@ -180,6 +182,25 @@ def test_fallbacks_counted(rigid6: ParafoilModel, glide: TrimPoint, sqp: Nonline
     assert tiny.fallbacks == 1
 
 
+def test_cold_start_after_a_fallback_is_bounded(rigid6: ParafoilModel, glide: TrimPoint
+                                                ) -> None:
+    """A fallback forgets the solution: the next step is a cold start again, of at most
+    ``cold_iterations`` (here 2), and so are the ``cold_steps - 1`` (here 1) after it, then
+    one iteration per step; a far-off problem (0.4 rad of heading error) uses each budget."""
+    s = NMPCSettings(dt=DT, horizon=N, cold_iterations=2, cold_steps=2, **SOLVER_WEIGHTS)
+    rti = NonlinearMPC(rigid6, s)
+    x0, ref, hd = _problem(glide, 0.4, 0.05)
+    bad = ref.copy()
+    bad[0, 3] = np.nan
+    for round_ in range(2):  # at release, then after the fallback
+        steps = [rti.solve(x0, ref, hd) for _ in range(4)]
+        assert [r.iterations for r in steps] == [2, 2, 1, 1], f"round {round_}"
+        assert [r.info["cold_start"] for r in steps] == [True, False, False, False]
+        assert all(r.status is SolveStatus.SOLVED_INACCURATE for r in steps[:2])
+        assert rti.solve(x0, bad, hd).fallback is Fallback.SHIFTED_PLAN
+    assert rti.fallbacks == 2
+
+
 def test_condensed_qp_matches_the_sparse_qp(rigid6: ParafoilModel, glide: TrimPoint) -> None:
     """One SQP iteration with the QP condensed onto DAQP and with the sparse QP on OSQP (tight
     tolerance, polished) from the same cold guess: the same step, the same residuals."""
@@ -240,6 +261,11 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
     ({"design_brake": 1.2}, r"NMPCSettings\.design_brake: expected"),
     ({"solver": "qrqp"}, r"NMPCSettings\.solver: expected 'rti', 'sqp' or 'ipopt'"),
     ({"max_iter": 0}, r"NMPCSettings\.max_iter: expected"),
+    ({"cold_iterations": -1}, r"NMPCSettings\.cold_iterations: expected a valid value "
+     r"\(an integer >= 0.*got -1"),
+    ({"cold_iterations": 2.5}, r"NMPCSettings\.cold_iterations: expected.*got 2\.5"),
+    ({"cold_steps": 0}, r"NMPCSettings\.cold_steps: expected a valid value "
+     r"\(an integer >= 1.*got 0"),
     ({"time_limit": -1.0}, r"NMPCSettings\.time_limit: expected"),
     ({"kkt_tol": 0.0}, r"NMPCSettings\.kkt_tol: expected"),
     ({"qp_max_iter": 0}, r"NMPCSettings\.qp_max_iter: expected"),
@@ -253,7 +279,8 @@ def test_shape_errors(sqp: NonlinearMPC, glide: TrimPoint) -> None:
      r"NMPCSettings\.hessian: expected 'exact' only"),
 ], ids=["dt_zero", "dt_nan", "horizon_zero", "horizon_float", "substeps_negative",
         "q_heading_negative", "r_ds_zero", "no_da_weight", "da_max", "ds_box", "rate_da",
-        "phi_max", "slack_l2", "design_brake", "solver", "max_iter", "time_limit", "kkt_tol",
+        "phi_max", "slack_l2", "design_brake", "solver", "max_iter", "cold_iterations_negative",
+        "cold_iterations_float", "cold_steps_zero", "time_limit", "kkt_tol",
         "qp_max_iter", "compile", "bool_weight", "qp_polish", "heading_error", "hessian",
         "hessian_ipopt", "hessian_osqp"])
 def test_settings_validation(kwargs: dict, match: str) -> None:
@@ -264,6 +291,15 @@ def test_settings_validation(kwargs: dict, match: str) -> None:
 def test_polishing_by_solver() -> None:
     assert not NMPCSettings(solver="rti").polish and NMPCSettings(solver="sqp").polish
     assert NMPCSettings(solver="rti", qp_polish=True).polish
+
+
+def test_cold_budget_by_solver() -> None:
+    """The cold start's budget: ``cold_iterations`` for the RTI, within ``max_iter``, all of
+    ``max_iter`` when 0 and for the SQP (which iterates to convergence every call)."""
+    assert NMPCSettings(cold_iterations=3).cold_budget == 3
+    assert NMPCSettings(cold_iterations=3, max_iter=2).cold_budget == 2
+    assert NMPCSettings(cold_iterations=0, max_iter=40).cold_budget == 40
+    assert NMPCSettings(solver="sqp", cold_iterations=3).cold_budget == 50
 
 
 def test_hessian_by_solver() -> None:
