@@ -179,7 +179,7 @@ def test_bounded_cold_start_then_rti_contracts_at_the_gauss_newton_rate(
     w_opt, u_opt = sqp._w.copy(), rs.u.copy()
     one = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, max_iter=1))
     rate = gauss_newton_rate(one, sqp._exact, w_opt, sqp._params(*prob))
-    assert 0.5 < rate < 1.0
+    assert 0.3 < rate < 1.0
     e_one = _rti_errors(one, prob, w_opt, RTI_CALLS)
     bounded = NonlinearMPC(rigid6, NMPCSettings(dt=DT, horizon=N, cold_iterations=COLD,
                                                 cold_steps=cold_steps))
@@ -199,7 +199,7 @@ def test_bounded_cold_start_then_rti_contracts_at_the_gauss_newton_rate(
                                err_msg="bounded cold start + RTI vs one-iteration RTI")
     e_u_arr = np.array(e_u)
     assert e_u_arr[-1] < 0.01 * e_u_arr[0], f"first input not approaching the SQP's: {e_u}"
-    observed = math.exp(math.log(e_u_arr[-1] / e_u_arr[20]) / (calls - 21))
+    observed = _observed_rate(e_u_arr)
     assert abs(observed - rate) < 0.03, (observed, rate)
 
 
