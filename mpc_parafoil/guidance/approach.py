@@ -3,8 +3,9 @@
 :func:`approach` places the final (``final_length`` on the final track at the ground glide of
 the planned brake, ending on a ground target or ``window_overshoot`` past a window) and turns
 the rest of the descent into an :class:`~mpc_parafoil.guidance.air_path.AirProblem`;
-:func:`final_tracks` lists the final tracks a target allows. Positions ``[N, E, U]`` in m, angles
-rad clockwise from north, winds north-east-up in m/s.
+:func:`final_tracks` lists the final tracks a target allows; :func:`brake_part` is one brake's
+straight glide and turn radius (also the two-brake fallback's parts). Positions ``[N, E, U]``
+in m, angles rad clockwise from north, winds north-east-up in m/s.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.targets import Target, WindowTarget
 from mpc_parafoil.guidance.turn_budget import TurnBudget
 
-__all__ = ["Approach", "aim_point", "approach", "final_tracks"]
+__all__ = ["Approach", "BrakePart", "aim_point", "approach", "brake_part", "final_tracks"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,34 @@ class Approach:
     ends: tuple[Array, ...]  # aim point (and the overshoot point of a window)
 
 
+@dataclass(frozen=True)
+class BrakePart:
+    """One planned brake's straight glide and turns.
+
+    Attributes
+    ----------
+    brake : float
+        Symmetric brake.
+    speed, sink : float
+        Horizontal airspeed and sink of the straight glide there, m/s (the polar, linear in
+        brake between its rows).
+    radius : float
+        Air radius of a planned turn there, m (:meth:`TurnBudget.air_radius`).
+    """
+
+    brake: float
+    speed: float
+    sink: float
+    radius: float
+
+
+def brake_part(envelope: GlideEnvelope, budget: TurnBudget, brake: float) -> BrakePart:
+    """The straight glide and the turn radius of a planned brake."""
+    v = float(np.interp(brake, envelope.delta_s, envelope.horizontal_speed))
+    sink = float(np.interp(brake, envelope.delta_s, envelope.sink_rate))
+    return BrakePart(float(brake), v, sink, budget.air_radius(v, brake))
+
+
 def aim_point(target: Target) -> Array:
     return target.centre if isinstance(target, WindowTarget) else target.position
 
@@ -64,8 +93,8 @@ def approach(p0: Array, psi0: float, target: Target, envelope: GlideEnvelope, w:
     straight glide by the budget's :meth:`~TurnBudget.sink_factor` at the planned rate (the
     end is then placed for the time of a straight glide; :func:`planning.search` moves it to
     the time of the path found)."""
-    v = float(np.interp(brake, envelope.delta_s, envelope.horizontal_speed))
-    sink = float(np.interp(brake, envelope.delta_s, envelope.sink_rate))
+    part = brake_part(envelope, budget, brake)
+    v, sink = part.speed, part.sink
     u = _t(chi_f)
     w_n, w_t = float(w[:2] @ np.array([-u[1], u[0]])), float(w[:2] @ u)
     if abs(w_n) >= v or math.sqrt(v * v - w_n * w_n) + w_t <= 0.0:
@@ -84,7 +113,7 @@ def approach(p0: Array, psi0: float, target: Target, envelope: GlideEnvelope, w:
     t_total = drop / sink
     pb = AirProblem(start=p0[:2].copy(), psi0=psi0, run=s.release_run,
                     end=fe[:2] - w[:2] * t_total, psi_f=psi_f,
-                    radius=budget.air_radius(v, brake), length=v * t_total,
+                    radius=part.radius, length=v * t_total,
                     turn_sink=(budget.sink_factor(budget.plan_rate(brake), brake) - 1.0
                                if turn_sink else 0.0))
     return Approach(pb, brake, v, sink, chi_f, g_f, fe, tuple(ends))

@@ -28,20 +28,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
 from mpc_parafoil.guidance._common import Array
 from mpc_parafoil.guidance.air_path import AirPath
-from mpc_parafoil.guidance.approach import Approach, approach, final_tracks
+from mpc_parafoil.guidance.approach import (
+    Approach,
+    BrakePart,
+    approach,
+    brake_part,
+    final_tracks,
+)
 from mpc_parafoil.guidance.dubins import CSC, Prim, dubins, prim_length
 from mpc_parafoil.guidance.envelope import GlideEnvelope
 from mpc_parafoil.guidance.planner_settings import PlannerSettings
 from mpc_parafoil.guidance.targets import Target
 from mpc_parafoil.guidance.turn_budget import TurnBudget
 
-__all__ = ["BrakePart", "brake_part", "leftover", "two_brake_paths"]
+__all__ = ["leftover", "two_brake_paths"]
 
 FIRST_BRAKES = 6  # b1 in [0, max_brake], as the planner's brake grid
 SECOND_SAMPLES = 16  # samples of b2 in [0, max_brake] before bisection
@@ -49,34 +55,6 @@ _BISECTIONS = 30
 _FIXED_POINT = 30  # secant steps on the flight time
 _END_TOL = 1e-4  # m, how far the air end may still move
 _LEFT_TOL = 1e-4  # m of altitude, largest mismatch accepted
-
-
-@dataclass(frozen=True)
-class BrakePart:
-    """One planned brake's straight glide and turns.
-
-    Attributes
-    ----------
-    brake : float
-        Symmetric brake.
-    speed, sink : float
-        Horizontal airspeed and sink of the straight glide there, m/s (the polar, linear in
-        brake between its rows).
-    radius : float
-        Air radius of a planned turn there, m (:meth:`TurnBudget.air_radius`).
-    """
-
-    brake: float
-    speed: float
-    sink: float
-    radius: float
-
-
-def brake_part(envelope: GlideEnvelope, budget: TurnBudget, brake: float) -> BrakePart:
-    """The straight glide and the turn radius of a planned brake."""
-    v = float(np.interp(brake, envelope.delta_s, envelope.horizontal_speed))
-    sink = float(np.interp(brake, envelope.delta_s, envelope.sink_rate))
-    return BrakePart(float(brake), v, sink, budget.air_radius(v, brake))
 
 
 def leftover(ap: Approach, height: float, w: Array, word: str, first: BrakePart,
