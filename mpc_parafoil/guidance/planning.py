@@ -382,19 +382,27 @@ def _with_turn_sink(args: tuple[Array, float, Target, GlideEnvelope, Array, Plan
     then the turns' extra sink in the profile (regular at the planned rate when the margined
     glide range holds, then at the full rate as a last resort). Returns the plan and whether
     any of these reached a final."""
-    full = replace(b, margin=0.0)
     if not reached and b.margin > 0.0:
-        found, reached = search(*args, full, time, finals)
+        found, reached = search(*args, replace(b, margin=0.0), time, finals)
         if found is not None:
             return replace(found, last_resort=True), True
     if b.turn_sink is None:
         return None, reached
-    for budget in ((b, full) if b.margin > 0.0 else (b,)):
+    for budget, last_resort in _planned_then_full(b):
         found, hit = search(*args, budget, time, finals, turn_sink=True)
         reached = reached or hit
         if found is not None:
-            return (found if budget is b else replace(found, last_resort=True)), True
+            return (replace(found, last_resort=True) if last_resort else found), True
     return None, reached
+
+
+def _planned_then_full(b: TurnBudget) -> tuple[tuple[TurnBudget, bool], ...]:
+    """The fallbacks' budgets in order, each with whether a plan made with it is a last
+    resort: the planned rate, then (where the budget has a margin) the controller's full
+    rate."""
+    if b.margin > 0.0:
+        return (b, False), (replace(b, margin=0.0), True)
+    return ((b, False),)
 
 
 def _with_two_brakes(args: tuple[Array, float, Target, GlideEnvelope, Array, PlannerSettings],
@@ -405,7 +413,7 @@ def _with_two_brakes(args: tuple[Array, float, Target, GlideEnvelope, Array, Pla
     the controller's full rate as a last resort; the preferred final length first, the
     smallest objective of a final length's candidates."""
     p0, heading, target, envelope, w, s = args
-    for budget in ((b, replace(b, margin=0.0)) if b.margin > 0.0 else (b,)):
+    for budget, last_resort in _planned_then_full(b):
         for final_length in finals or dict.fromkeys((s.final_length, s.min_final_length)):
             best = None
             for ap, air in two_brake_paths(*args, budget, final_length):
@@ -413,5 +421,5 @@ def _with_two_brakes(args: tuple[Array, float, Target, GlideEnvelope, Array, Pla
                 if q is not None and (best is None or q.objective < best.objective):
                     best = q
             if best is not None:
-                return best if budget is b else replace(best, last_resort=True)
+                return replace(best, last_resort=True) if last_resort else best
     return None
