@@ -137,8 +137,9 @@ class NMPCSettings:
         :attr:`cold_budget` (each stops earlier when converged); after them one iteration per
         step. 1: the cold start alone. Default 4: with the cold start alone bounded to 3
         iterations the median lateral error at the facade of light-turbulence drops (seeds
-        8-31) rose from 1.36 m (to convergence) to 1.57 m; with 4 steps of up to 3 (12
-        iterations over the first second) it is 0.98 m, no step slower.
+        8-31, with the earlier ``r_ds = 0.1``) rose from 1.36 m (to convergence) to 1.57 m;
+        with 4 steps of up to 3 (12 iterations over the first second) it is 0.98 m, no step
+        slower.
     time_limit : float
         Wall-time budget per call, s (0: none). SQP stops with ``TIME_LIMIT``; IPOPT gets it as
         ``max_wall_time``.

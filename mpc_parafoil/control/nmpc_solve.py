@@ -74,13 +74,12 @@ class NMPCIterations:
 
     def _solve_sqp(self, w: Array, p: Array, t0: float, cold: bool = False) -> StepResult:
         s = self.settings
-        # RTI: one iteration per call, except from a cold start (no previous solution), which
-        # iterates like SQP up to its own budget (cold_iterations; the RTI contracts after it)
-        # (and the cold_steps - 1 steps after it, while the RTI catches up)
+        # RTI: one iteration per call, except on the cold_steps calls from a cold start (no
+        # previous solution) on, which iterate like SQP up to cold_budget while it catches up
         if cold:
-            self._boost_left = s.cold_steps - 1
-        boost = cold or self._boost_left > 0
-        if not cold and self._boost_left > 0:
+            self._boost_left = s.cold_steps
+        boost = self._boost_left > 0
+        if boost:
             self._boost_left -= 1
         n_it = s.cold_budget if boost else (1 if s.solver == "rti" else s.max_iter)
         status, qp_iters, info = SolveStatus.MAX_ITER, 0, {}

@@ -474,9 +474,10 @@ class NMPCAutopilot:
             return _hold(self._u_prev, str(exc))
         self.progress.update(self.path, cmd.along, estimate.x)
         # the vertical wind as estimated, not expected_updraft's mean over the time to go:
-        # measured on 8 seeded light-turbulence default drops, that mean leaves the NMPC's
-        # median |vertical| where it is (5.64 against 5.65 m) and doubles its median |lateral|
-        # (1.07 against 0.45 m), while it helps the linear MPC (module function's docstring)
+        # measured on seeded light-turbulence default drops, that mean raises the NMPC's
+        # median |vertical| (seeds 8-23, r_ds = 1: 4.53 against 3.78 m, its |lateral| 0.53
+        # against 0.77 m; with r_ds = 0.1 on 8 seeds 5.64 against 5.65 m and 1.07 against
+        # 0.45 m), while it helps the linear MPC (module function's docstring)
         ds_ref = float(np.clip(self.speed.energy_brake(self.path, cmd, estimate, s.design_brake,
                                                        expected_gust=False),
                                s.ds_min, s.ds_max))
