@@ -42,7 +42,10 @@ Both NMPC libraries (files, rows, steps), the ``nmpc_perfect`` drop and the line
 ``pf_lmpc.h`` (the shared info struct's comment on ``sqp_iterations``) were re-recorded when the
 RTI's cold start was bounded (``cold_iterations = 3`` on the first ``cold_steps = 4`` steps, in
 Python and in the C): the drop's window errors moved by 4e-7 and 5e-6 m; the other drops, the
-controller steps and the linear MPC's library C did not move.
+controller steps and the linear MPC's library C did not move. The ``nmpc_perfect`` drop was
+re-recorded when the NMPC autopilot's energy feedforward brake started counting the rest of the
+path segment by segment (``feedforward="path"``): an intended change of the flight; the
+libraries, the controller steps and the other drops did not move.
 ``tests/test_renovation_baseline.py`` recomputes the fingerprints and compares them bit for bit.
 """
 

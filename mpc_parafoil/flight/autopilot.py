@@ -80,6 +80,12 @@ def _turn_cap(model: ParafoilModel, budget: TurnBudget | None, design_brake: flo
     return budget.controller_rate
 
 
+def _check_feedforward(feedforward: str) -> str:
+    if feedforward not in ("track", "path"):
+        raise GuidanceError(f"feedforward: expected 'track' or 'path', got {feedforward!r}")
+    return feedforward
+
+
 def _hold(u: Array, reason: str) -> AutopilotOutput:
     """Documented fallback when guidance cannot give a command: hold the last command."""
     res = StepResult(u=np.asarray(u, float).copy(), status=SolveStatus.FAILED,
@@ -133,6 +139,11 @@ class _SpeedTable:
         self.speeds = np.asarray(polar.horizontal_speed)
         self.sinks = np.asarray(polar.sink_rate)
         self.best = int(np.argmax(self.speeds / self.sinks))
+        budget = TurnBudget.from_model(model)
+        k = budget.turn_sink if budget.turn_sink is not None else np.zeros(budget.delta_s.size)
+        # extra sink of a turn, s (1 + k (r / r_full)^2), at the table's brakes
+        self.turn_k = np.interp(self.brakes, budget.delta_s, k)
+        self.full_rate = np.interp(self.brakes, budget.delta_s, budget.steady_rate)
 
     def __call__(self, delta_s: float) -> float:
         return float(np.interp(delta_s, self.brakes, self.speeds))
@@ -147,13 +158,16 @@ class _SpeedTable:
             return guidance(float(self.speeds.max()))
 
     def energy_brake(self, path: PathDatabase, cmd: LookaheadCommand, estimate: Estimate,
-                     default: float, expected_gust: bool = True) -> float:
+                     default: float, expected_gust: bool = True,
+                     feedforward: str = "track") -> float:
         """Brake for the ground glide ratio that ends the remaining path at its end altitude
         (``default`` within 1 m of the end altitude or 5 m of the end), in the estimated
         horizontal wind and the vertical wind expected over the time to go
         (:func:`expected_updraft`; time to go and gust time constant at the polar's mean
         horizontal airspeed), not the gust of the moment; with ``expected_gust=False`` the
-        estimate's vertical wind as it is."""
+        estimate's vertical wind as it is. ``feedforward="track"``: the whole rest of the path
+        at the ground speed of the current track; ``"path"``: each remaining segment on its
+        own track, turns with their extra sink (:meth:`brake_for_path_drop`)."""
         remaining = max(path.length() - cmd.along, 0.0)
         drop = float(estimate.x[2] - path.bottom)
         if drop > 1.0 and remaining > 5.0:
@@ -162,8 +176,43 @@ class _SpeedTable:
             if expected_gust:
                 wind[2] = expected_updraft(float(wind[2]), float(estimate.x[2]), speed,
                                            remaining / speed)
+            if feedforward == "path":
+                return self.brake_for_path_drop(path, cmd.along, drop, wind)
             return self.brake_for_ground_glide(remaining / drop, cmd.track, wind)
         return default
+
+    def brake_for_path_drop(self, path: PathDatabase, along: float, drop: float,
+                            wind: Array) -> float:
+        """One brake for the rest of ``path`` from ``along`` (m over the ground) that takes
+        ``drop`` m over it, each segment flown on its own track through the wind triangle, on
+        the branch from best glide to full brake (clipped to it). A turn ahead counts at the
+        ground speeds of its own tracks: the tailwind side of an orbit does not set the brake
+        for the whole of it. A segment that turns sinks more, by the turn budget's
+        ``1 + k (r / r_full)^2`` at the rate ``r`` its track changes at (half the turn at each
+        of its ends, over its flight time)."""
+        lengths = path.segment_lengths()
+        cum = np.concatenate([[0.0], np.cumsum(lengths)])
+        rest = np.clip(cum[1:] - np.maximum(cum[:-1], along), 0.0, None)
+        keep = rest > 0.0
+        if not np.any(keep):
+            return float(self.brakes[-1])
+        tracks = path.segment_tracks()
+        turn = np.abs(np.angle(np.exp(1j * np.diff(tracks))))  # at the inner waypoints, rad
+        turn = 0.5 * (np.concatenate([[0.0], turn]) + np.concatenate([turn, [0.0]]))
+        chi = tracks[keep][:, None]
+        w_t = wind[0] * np.cos(chi) + wind[1] * np.sin(chi)
+        w_n = -wind[0] * np.sin(chi) + wind[1] * np.cos(chi)
+        vh, sink = self.speeds[None, self.best:], self.sinks[None, self.best:] - wind[2]
+        vg = np.sqrt(np.maximum(vh**2 - w_n**2, 0.0)) + w_t
+        ok = np.all((np.abs(w_n) < vh) & (vg > 0.0), axis=0) & (sink[0] > 0.0)
+        if not np.any(ok):
+            return float(self.brakes[-1])
+        vg = np.where(vg > 0.0, vg, 1.0)
+        rate = turn[keep][:, None] * vg / np.maximum(lengths[keep][:, None], 1e-9)
+        factor = 1.0 + self.turn_k[None, self.best:] * (rate / self.full_rate[None, self.best:])**2
+        drops = (rest[keep][:, None] * sink * factor / vg).sum(axis=0)
+        db, bb = drops[ok], self.brakes[self.best:][ok]  # drop grows with brake on this branch
+        return float(np.interp(drop, np.maximum.accumulate(db), bb))
 
     def brake_for_ground_glide(self, glide: float, track: float, wind: Array) -> float:
         """Brake whose ground glide ratio along ``track`` in ``wind`` is ``glide``, on the
@@ -209,6 +258,11 @@ class MPCAutopilot:
     budget : TurnBudget, optional
         The turn-rate budget the plan was made with: the heading reference never asks more
         than its ``controller_rate`` (default: the same rule at the MPC's design brake).
+    feedforward : {"track", "path"}
+        How the energy feedforward brake counts the rest of the path
+        (:meth:`_SpeedTable.energy_brake`); ``"track"`` by measurement (docs/controllers.md,
+        "Glide-slope hold": ``"path"`` put 9 of 16 seeded calm default drops through against
+        15 of 16).
     """
 
     name = "lmpc"
@@ -223,10 +277,12 @@ class MPCAutopilot:
         reference_method: str = "pursuit",
         glide_mode: str = "energy",
         budget: TurnBudget | None = None,
+        feedforward: str = "track",
     ) -> None:
         if glide_mode not in ("energy", "path"):
             raise GuidanceError(f"glide_mode: expected 'energy' or 'path', got {glide_mode!r}")
         self.glide_mode = glide_mode
+        self.feedforward = _check_feedforward(feedforward)
         self.path = path
         self.mpc = LinearMPC(model, settings)
         s = self.mpc.settings
@@ -261,7 +317,8 @@ class MPCAutopilot:
         """Brake for the ground glide ratio that ends the remaining path at its end altitude,
         plus the PI loop on what is left (the altitude error to the path, at a low gain)."""
         trim_brake = self.speed.energy_brake(self.path, cmd, estimate,
-                                             self.glide.settings.trim_brake)
+                                             self.glide.settings.trim_brake,
+                                             feedforward=self.feedforward)
         pi = self.glide.step(cmd.altitude_error, self.dt)
         u = float(np.clip(trim_brake + (pi.u[0] - self.glide.settings.trim_brake), 0.0, 1.0))
         return StepResult(u=np.array([u]), status=pi.status, plan=np.array([[u]]),
@@ -427,6 +484,11 @@ class NMPCAutopilot:
     budget : TurnBudget, optional
         The plan's turn-rate budget: the heading reference never asks more than its
         ``controller_rate`` (default: the same rule at ``delta_s = 0.5``).
+    feedforward : {"path", "track"}
+        How the energy feedforward brake counts the rest of the path
+        (:meth:`_SpeedTable.energy_brake`); ``"path"`` by measurement (docs/controllers.md,
+        "Glide-slope hold": 16 of 16 seeded calm default drops through against 14 of 16 with
+        ``"track"``).
     """
 
     name = "nmpc"
@@ -434,7 +496,8 @@ class NMPCAutopilot:
     def __init__(self, model: ParafoilModel, path: PathDatabase,
                  settings: NMPCSettings | None = None,
                  lookahead: LookaheadSettings | None = None,
-                 budget: TurnBudget | None = None) -> None:
+                 budget: TurnBudget | None = None, feedforward: str = "path") -> None:
+        self.feedforward = _check_feedforward(feedforward)
         self.path = path
         self.nmpc = NonlinearMPC(model, settings)
         self.dt = self.nmpc.settings.dt
@@ -479,7 +542,8 @@ class NMPCAutopilot:
         # against 0.77 m; with r_ds = 0.1 on 8 seeds 5.64 against 5.65 m and 1.07 against
         # 0.45 m), while it helps the linear MPC (module function's docstring)
         ds_ref = float(np.clip(self.speed.energy_brake(self.path, cmd, estimate, s.design_brake,
-                                                       expected_gust=False),
+                                                       expected_gust=False,
+                                                       feedforward=self.feedforward),
                                s.ds_min, s.ds_max))
         self.horizontal_airspeed = self.speed(ds_ref)
         sink = float(np.interp(ds_ref, self.speed.brakes, self.speed.sinks))
