@@ -193,6 +193,32 @@ def test_coverage_against_the_independent_check(vehicle: dict[str, Any], height:
     assert reach(up) and not reach(up - 2.0)
 
 
+def test_check_lands_a_ground_target_on_a_straight_final(vehicle: dict[str, Any]) -> None:
+    """The check's trajectory to a ground point ends on the entry of a straight final of
+    30 m on some track, at a height the polar glides 30 m from on that track (the steepest
+    and flattest ground glide there, computed here from the polar's fits), with the heading
+    that holds that track in the wind."""
+    chk = vehicle["check"]
+    for height, distance, speed, frm in ((60.0, 120.0, 0.0, 0.0), (100.0, 200.0, 3.66, 90.0)):
+        w = _wind(speed, frm)
+        p0, heading = _release(GROUND, height, distance, w, vehicle["v"])
+        res = chk.check(p0, heading, GROUND, w)
+        assert res.flyable
+        n_f, e_f, u_f, psi_f = res.states[:, -1]
+        assert math.hypot(n_f, e_f) == pytest.approx(chk.final_length, abs=1e-4)
+        chi = math.atan2(-e_f, -n_f)  # the final's track, from its entry to the point
+        b = np.linspace(0.0, chk.max_brake, 301)
+        v, sink = np.polyval(chk._v, b), np.polyval(chk._s, b)
+        w_n = -w[0] * math.sin(chi) + w[1] * math.cos(chi)
+        w_t = w[0] * math.cos(chi) + w[1] * math.sin(chi)
+        glide = (np.sqrt(v**2 - w_n**2) + w_t) / sink
+        assert chk.final_length / glide.max() - 1e-4 <= u_f
+        assert u_f <= chk.final_length / glide.min() + 1e-4
+        i = int(np.argmin(np.abs(chk.final_length / glide - u_f)))
+        crab = chi - math.asin(w_n / v[i])
+        assert math.remainder(psi_f - crab, 2 * math.pi) == pytest.approx(0.0, abs=2e-2)
+
+
 def _air_rates(p: Plan) -> tuple[Array, Array]:
     """Air heading of each segment and the heading rate between segments, from the waypoints
     alone: a segment flown at the planned airspeed ``V`` over the ground displacement ``d``
@@ -309,6 +335,23 @@ def test_gap_refused_as_out_of_reach_with_the_height_of_an_orbit(
     u = (WINDOW.centre[:2] - p0[:2]) / np.hypot(*(WINDOW.centre[:2] - p0[:2]))
     far = plan(np.array([*(p0[:2] - out * u), p0[2]]), heading, WINDOW, vehicle["envelope"],
                w, budget=vehicle["budget"])
+    far.path.validate(vehicle["envelope"], w, 0.0)
+
+
+def test_ground_gap_names_a_distance_the_planner_plans_from(vehicle: dict[str, Any]) -> None:
+    """A ground target 120 m out, 60 m up, 2 m/s from the south: every final but the
+    downwind one is too long a path for the altitude, and the downwind one needs 67-88 m more
+    than its shortest path (a pattern gap). The shortest path at the steepest brake is long
+    enough 1 m farther out, but no pattern fits there (measured: refused up to 140 m, planned
+    from 145 m); the distance the refusal names is one the planner plans from."""
+    w = _wind(2.0, 180.0)
+    p0, heading = _release(GROUND, 60.0, 120.0, w, vehicle["v"])
+    with pytest.raises(GuidanceError) as info:
+        plan(p0, heading, GROUND, vehicle["envelope"], w, budget=vehicle["budget"])
+    out = float(re.search(r"release at least (\d+) m farther out", str(info.value))[1])
+    assert out > 10.0
+    far = plan(np.array([p0[0] - out, p0[1], p0[2]]), heading, GROUND, vehicle["envelope"], w,
+               budget=vehicle["budget"])
     far.path.validate(vehicle["envelope"], w, 0.0)
 
 

@@ -17,7 +17,7 @@ Positions are ``[N, E, U]`` in m, angles rad clockwise from north, winds north-e
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -371,7 +371,26 @@ def plan(release_position: npt.ArrayLike, release_heading: float, target: Target
         return found
     if not reached:
         raise GuidanceError(reach_suggestion(*args, b))
-    raise GuidanceError(gap_message(*args, b, searched=fallbacks))
+    raise GuidanceError(gap_message(*args, b, searched=fallbacks,
+                                    plans=_plans_from(args, b, float(time), finals)
+                                    if fallbacks else None))
+
+
+def _plans_from(args: tuple[Array, float, Target, GlideEnvelope, Array, PlannerSettings],
+                b: TurnBudget, time: float, finals: tuple[float, ...] | None
+                ) -> Callable[[Array], bool]:
+    """Whether the regular search at the controllers' full rate (no planner margin on it: what
+    :func:`plan` falls back to when the planned rate finds no pattern) plans from another
+    release position, the rest as in ``args``: what a refusal's suggested change is checked
+    with (:func:`~mpc_parafoil.guidance.suggest.gap_message`)."""
+    _, heading, target, envelope, w, s = args
+    full = replace(b, margin=0.0)
+
+    def plans(p: Array) -> bool:
+        moved = (np.asarray(p, dtype=float), heading, target, envelope, w, s)
+        return search(*moved, full, time, finals)[0] is not None
+
+    return plans
 
 
 def _with_turn_sink(args: tuple[Array, float, Target, GlideEnvelope, Array, PlannerSettings],

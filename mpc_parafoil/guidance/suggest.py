@@ -120,18 +120,51 @@ def _straight_fits(p0: Array, heading: float, target: Target, envelope: GlideEnv
     return False
 
 
+def _verified(plans: Callable[[float], bool] | None, start: float | None, hi: float
+              ) -> float | None:
+    """The smallest change from ``start`` on (found by the geometric criterion, a lower bound)
+    after which ``plans`` plans: ``start`` itself, or the first of steps doubling from 5 m
+    that plans, bisected back towards the last that did not (to a quarter of the step); ``None``
+    when none up to ``hi`` plans. Without ``plans``, ``start`` as it is."""
+    if plans is None or start is None or plans(start):
+        return start
+    lo, step = start, 5.0
+    while lo < hi:
+        x = min(lo + step, hi)
+        if plans(x):
+            for _ in range(2):
+                mid = 0.5 * (lo + x)
+                lo, x = (lo, mid) if plans(mid) else (mid, x)
+            return x
+        lo, step = x, 2.0 * step
+    return None
+
+
 def _burn_hints(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
-                s: PlannerSettings, budget: TurnBudget) -> list[str]:
+                s: PlannerSettings, budget: TurnBudget,
+                plans: Callable[[Array], bool] | None = None) -> list[str]:
     """The changes that take the excess height away instead: the release moved away from the
-    target along the line to it, or lower (bisection, to 0.1 m)."""
+    target along the line to it, or lower (bisection, to 0.1 m, on the shortest path at the
+    steepest planned brake; then, with ``plans``, moved on until the planner plans there:
+    that the shortest path is long enough does not make a pattern of it fit)."""
     _, _, drop, u = _line(p0, target)
     out = []
-    far = _smallest(lambda dd: _straight_fits(np.array([*(p0[:2] - dd * u), p0[2]]), heading,
-                                              target, envelope, w, s, budget), 0.0, 2000.0)
+
+    def farther(dd: float) -> Array:
+        return np.array([*(p0[:2] - dd * u), p0[2]])
+
+    def lower(dh: float) -> Array:
+        return p0 - np.array([0.0, 0.0, dh])
+
+    far = _smallest(lambda dd: _straight_fits(farther(dd), heading, target, envelope, w, s,
+                                              budget), 0.0, 2000.0)
+    far = _verified(None if plans is None else lambda dd: plans(farther(dd)), far, 2000.0)
     if far is not None:
         out.append(f"{math.ceil(far)} m farther out")
-    low = _smallest(lambda dh: _straight_fits(p0 - np.array([0.0, 0.0, dh]), heading, target,
-                                              envelope, w, s, budget), 0.0, max(drop - 1.0, 0.0))
+    top = max(drop - 1.0, 0.0)
+    low = _smallest(lambda dh: _straight_fits(lower(dh), heading, target, envelope, w, s,
+                                              budget), 0.0, top)
+    low = _verified(None if plans is None else lambda dh: plans(lower(dh)), low, top)
     if low is not None and low > 0.0:
         out.append(f"{math.ceil(low)} m lower")
     return out
@@ -158,13 +191,17 @@ def _gap_lengths(p0: Array, heading: float, target: Target, envelope: GlideEnvel
 
 
 def gap_message(p0: Array, heading: float, target: Target, envelope: GlideEnvelope, w: Array,
-                s: PlannerSettings, budget: TurnBudget, searched: bool = True) -> str:
+                s: PlannerSettings, budget: TurnBudget, searched: bool = True,
+                plans: Callable[[Array], bool] | None = None) -> str:
     """The refusal of a release in a pattern gap (within reach of the shortest path, but no
     path of the families between it and a full orbit has the length). When the full rate and
     the turns' extra sink were ``searched`` too, as out of reach: a path of bounded curvature
     between two poses this close cannot be stretched by more than a few metres without
     turning through a full circle, and the release is too low for that circle; else as a
-    pattern gap of the planner. Names the height that fits a full orbit."""
+    pattern gap of the planner. Names the height that fits a full orbit, and the release
+    moved farther out or lower by the least that the shortest path at the steepest planned
+    brake needs, moved on until ``plans`` (the planner's regular search from the moved
+    release, when given) plans there."""
     if not searched:
         return _pattern_gap(p0, heading, target, envelope, w, s, budget)
     full = replace(budget, margin=0.0)
@@ -178,7 +215,8 @@ def gap_message(p0: Array, heading: float, target: Target, envelope: GlideEnvelo
            f" (at brake {lengths[0]:.2f} the descent needs {lengths[1]:.0f} m of air path, the "
            f"shortest path to a {s.min_final_length:g} m final is {lengths[2]:.0f} m and a full "
            f"orbit adds {lengths[3]:.0f} m)")
-    options = [f"at least {b}" for b in _burn_hints(p0, heading, target, envelope, w, s, full)]
+    options = [f"at least {b}" for b in _burn_hints(p0, heading, target, envelope, w, s, full,
+                                                    plans)]
     if up:
         options.append(f"at least {math.ceil(up)} m higher (room for a full orbit)")
     hint = "release " + (" or ".join(options) if options else "higher")
