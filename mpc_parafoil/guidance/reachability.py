@@ -16,12 +16,14 @@ margin), ``k`` the extra sink of the steady full-aileron turn (a cubic fit over 
 budget's ``turn_sink`` trims when it has them, else the turn performance's at its one
 brake), ``0 <= b <=
 max_brake``. It must reach the entry of a straight final of ``final_length`` on the target's
-final track (a window's approach track; any track for a ground target, whose final is then
-not imposed) at an altitude the final can be glided from with some brake, with the heading that
-holds the final track, and keep ``facade_clearance`` outside a window's facade at every node.
+final track (a window's approach track; for a ground target a free track, flown at a free
+brake ``b_f`` from the altitude ``final_length s(b_f) / V_g(b_f, chi)`` above the point) at
+an altitude the final can be glided from with some brake, with the heading that holds the
+final track, and keep ``facade_clearance`` outside a window's facade at every node.
 Free final time, ``nodes`` intervals of RK4, several initial guesses (straight, S-turns, and the
-orbits that burn the excess length at mid brake, either way); flyable when IPOPT converges on
-any. Only the planner's margins are left out: no glide margin, no turn-rate margin, brake free
+orbits that burn the excess length at mid brake, either way; for a ground target each from the
+final on the straight-in track, into the wind and square to the line either way); flyable when
+IPOPT converges on any. Only the planner's margins are left out: no glide margin, no turn-rate margin, brake free
 along the path.
 """
 
@@ -139,14 +141,22 @@ class ReachabilityCheck:
         fin = self._final(target, w) if isinstance(target, WindowTarget) else None
         if isinstance(target, WindowTarget) and fin is None:
             return ReachabilityResult(False, math.nan, "")
-        end = fin[0] if fin is not None else aim[:2]
         height = float(p0[2] - aim[2])
         if height <= 0:
             return ReachabilityResult(False, math.nan, "")
-        for name, turns in self._guesses(p0, end, height):
-            res = self._solve(p0, release_heading, target, w, fin, aim, turns, name)
-            if res.flyable:
-                return res
+        # a ground target's final track is free in the NLP; its guesses start from the
+        # straight-in track, then into the wind and square to the line either way
+        straight = math.atan2(aim[1] - p0[1], aim[0] - p0[0])
+        starts = [math.nan] if fin is not None else [straight, straight + 0.5 * math.pi,
+                                                     straight - 0.5 * math.pi]
+        if fin is None and np.hypot(*w[:2]) > 0.1:
+            starts.insert(1, math.atan2(-w[1], -w[0]))
+        for chi0 in starts:
+            end = fin[0] if fin is not None else aim[:2] - self.final_length * _t(chi0)
+            for name, turns in self._guesses(p0, end, height):
+                res = self._solve(p0, release_heading, target, w, fin, aim, turns, name, chi0)
+                if res.flyable:
+                    return res
         return ReachabilityResult(False, math.nan, "")
 
     def _guesses(self, p0: Array, end: Array, height: float) -> list[tuple[str, float]]:
@@ -181,10 +191,10 @@ class ReachabilityCheck:
             g += [uk[1] - lim, uk[1] + lim]  # |r| <= fraction x steady, and the cap as a bound
             lbg += [-ca.inf, 0.0]
             ubg += [0.0, ca.inf]
-        g.append(x[0:2, n] - par[6:8])
-        lbg += [0.0, 0.0]
-        ubg += [0.0, 0.0]
         if window:
+            g.append(x[0:2, n] - par[6:8])
+            lbg += [0.0, 0.0]
+            ubg += [0.0, 0.0]
             g.append(x[2, n] - par[8])
             g.append(x[2, n] - par[9])
             lbg += [0.0, -ca.inf]
@@ -199,11 +209,25 @@ class ReachabilityCheck:
             g.append(out.T)
             lbg += [self.clearance] * (n + 1)
             ubg += [ca.inf] * (n + 1)
-        else:
-            g.append(x[2, n] - par[8])
-            lbg += [0.0]
-            ubg += [0.0]
-        z = ca.vertcat(ca.vec(x), ca.vec(u), t_f)
+            z = ca.vertcat(ca.vec(x), ca.vec(u), t_f)
+        else:  # a straight final of final_length into the point, on a free track chi_f
+            chi_f, b_f = ca.SX.sym("chi_f"), ca.SX.sym("b_f")
+            v_f, s_f = ca.polyval(ca.DM(self._v), b_f), ca.polyval(ca.DM(self._s), b_f)
+            w_n = -w[0] * ca.sin(chi_f) + w[1] * ca.cos(chi_f)
+            w_t = w[0] * ca.cos(chi_f) + w[1] * ca.sin(chi_f)
+            cross = v_f**2 - w_n**2
+            v_g = ca.sqrt(ca.fmax(cross, 1e-6)) + w_t
+            g.append(x[0:2, n] - (par[6:8] - self.final_length
+                                  * ca.vertcat(ca.cos(chi_f), ca.sin(chi_f))))
+            g.append(x[2, n] - (par[8] + self.final_length * s_f / v_g))
+            g += [cross, v_g]
+            lbg += [0.0, 0.0, 0.0, 0.01, 0.1]
+            ubg += [0.0, 0.0, 0.0, ca.inf, ca.inf]
+            crab = chi_f - ca.asin(w_n / v_f)
+            g += [ca.sin(x[3, n] - crab), ca.cos(x[3, n] - crab)]
+            lbg += [0.0, 0.5]
+            ubg += [0.0, ca.inf]
+            z = ca.vertcat(ca.vec(x), ca.vec(u), t_f, chi_f, b_f)
         obj = ca.sumsqr(u[1, :]) * 1e-2 + ca.sumsqr(u[0, 1:] - u[0, :-1])
         nlp = {"x": z, "p": par, "f": obj, "g": ca.vertcat(*g)}
         opts = {"print_time": False, "ipopt": {"print_level": 0, "max_iter": 200, "sb": "yes",
@@ -212,7 +236,7 @@ class ReachabilityCheck:
 
     def _solve(self, p0: Array, psi0: float, target: Target, w: Array,
                fin: tuple[Array, float, float, float] | None, aim: Array, turns: float,
-               name: str) -> ReachabilityResult:
+               name: str, chi0: float = math.nan) -> ReachabilityResult:
         n, window = self.nodes, fin is not None
         if window not in self._solvers:
             self._solvers[window] = self._build(window)
@@ -225,22 +249,33 @@ class ReachabilityCheck:
         else:
             par = [*p0, psi0, w[0], w[1], aim[0], aim[1], aim[2], aim[2], 0.0, 1.0, 0.0, 0.0,
                    0.0]
-        goal = (np.array([*fin[0], aim[2] + 0.5 * (fin[2] + fin[3])]) if fin is not None
-                else np.asarray(aim, dtype=float))
+        if fin is not None:
+            goal, extra = np.array([*fin[0], aim[2] + 0.5 * (fin[2] + fin[3])]), []
+        else:  # the final on the track chi0 at mid brake, at the altitude it glides 30 m from
+            b_f = 0.5 * self.max_brake
+            v, sink = float(np.polyval(self._v, b_f)), float(np.polyval(self._s, b_f))
+            w_n, w_t = float(w[:2] @ [-math.sin(chi0), math.cos(chi0)]), float(w[:2] @ _t(chi0))
+            v_g = math.sqrt(max(v**2 - w_n**2, 1e-6)) + w_t
+            rise = self.final_length * sink / max(v_g, 0.1)
+            goal = np.array([*(aim[:2] - self.final_length * _t(chi0)), aim[2] + rise])
+            extra = [chi0, b_f]
         xs, us, t0 = self._initial(p0, psi0, w, goal, turns)
-        z0 = np.concatenate([xs.T.ravel(), us.T.ravel(), [t0]])
+        z0 = np.concatenate([xs.T.ravel(), us.T.ravel(), [t0], extra])
         lbx = np.full(z0.size, -np.inf)
         ubx = np.full(z0.size, np.inf)
         nx = 4 * (n + 1)
         lbx[nx:nx + 2 * n:2], ubx[nx:nx + 2 * n:2] = 0.0, self.max_brake
         cap = self.budget.controller_rate
         lbx[nx + 1:nx + 2 * n:2], ubx[nx + 1:nx + 2 * n:2] = -cap, cap
-        lbx[-1], ubx[-1] = 1.0, 600.0
+        it = nx + 2 * n  # t_f, then a ground target's final track and brake
+        lbx[it], ubx[it] = 1.0, 600.0
+        if fin is None:
+            lbx[it + 2], ubx[it + 2] = 0.0, self.max_brake
         sol = solver(x0=z0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if not solver.stats()["success"]:
             return ReachabilityResult(False, math.nan, "")
         zs = np.asarray(sol["x"], dtype=float).ravel()
-        return ReachabilityResult(True, float(zs[-1]), name,
+        return ReachabilityResult(True, float(zs[it]), name,
                                   zs[:nx].reshape(n + 1, 4).T.copy())
 
     def _initial(self, p0: Array, psi0: float, w: Array, aim: Array, turns: float
