@@ -1,6 +1,7 @@
-"""The energy feedforward brake of the autopilots (``_SpeedTable.brake_for_path_drop``): one
-symmetric brake for the rest of the path, each segment on its own track through the wind
-triangle, with the turn budget's extra sink where the track turns.
+"""The energy feedforward brake of the autopilots
+(``mpc_parafoil.flight.glide_energy.SpeedTable.brake_for_path_drop``): one symmetric brake for
+the rest of the path, each segment on its own track through the wind triangle, with the turn
+budget's extra sink where the track turns.
 
 References computed independently here: the scalar wind triangle
 (:func:`mpc_parafoil.guidance.envelope.wind_triangle`) per segment and the polar's speeds and
@@ -14,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from mpc_parafoil.flight.autopilot import _SpeedTable
+from mpc_parafoil.flight.glide_energy import SpeedTable
 from mpc_parafoil.guidance.envelope import wind_triangle
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.turn_budget import TurnBudget
@@ -22,7 +23,7 @@ from mpc_parafoil.guidance.turn_budget import TurnBudget
 
 @pytest.fixture(scope="module")
 def table(rigid6):
-    return _SpeedTable(rigid6)
+    return SpeedTable(rigid6)
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,7 @@ def budget(rigid6):
     return TurnBudget.from_model(rigid6)
 
 
-def _drop(table: _SpeedTable, waypoints: np.ndarray, brake: float, wind: np.ndarray,
+def _drop(table: SpeedTable, waypoints: np.ndarray, brake: float, wind: np.ndarray,
           budget: TurnBudget | None = None) -> float:
     """Drop over the polyline at one brake: scalar wind triangle per segment, the turn's sink
     at the rate the track changes (half of each end's turn)."""
@@ -61,7 +62,7 @@ def _orbit(radius: float, n: int, height: float) -> np.ndarray:
     return np.column_stack([ring, u])
 
 
-def test_straight_path_is_the_brake_of_its_ground_glide(table: _SpeedTable) -> None:
+def test_straight_path_is_the_brake_of_its_ground_glide(table: SpeedTable) -> None:
     wind = np.array([-2.0, 1.0, 0.0])
     wp = np.array([[0.0, 0.0, 40.0], [60.0, 0.0, 20.0], [120.0, 0.0, 0.0]])
     path = PathDatabase(wp)
@@ -75,13 +76,13 @@ def test_straight_path_is_the_brake_of_its_ground_glide(table: _SpeedTable) -> N
                                   abs=2e-2)
 
 
-def test_an_orbit_in_wind_is_not_flown_at_its_tailwind_brake(table: _SpeedTable) -> None:
+def test_an_orbit_in_wind_is_not_flown_at_its_tailwind_brake(table: SpeedTable) -> None:
     """From the orbit's start (a 2 m/s tailwind on its first track) the brake is the one that
     takes the drop over the whole circle, not the steep one the tailwind track alone asks."""
     wind = np.array([0.0, 2.0, 0.0])
     wp = _orbit(31.0, 48, 70.0)
     path = PathDatabase(wp)
-    no_turn = _SpeedTable.__new__(_SpeedTable)
+    no_turn = SpeedTable.__new__(SpeedTable)
     no_turn.__dict__.update(table.__dict__, turn_k=np.zeros_like(table.turn_k))
     length = path.length()
     drop = 0.5 * (_drop(table, wp, 0.45, wind) + _drop(table, wp, 0.75, wind))
@@ -91,7 +92,7 @@ def test_an_orbit_in_wind_is_not_flown_at_its_tailwind_brake(table: _SpeedTable)
     assert b_tail > b + 0.1
 
 
-def test_turns_sink_more_so_the_brake_flattens(table: _SpeedTable, budget: TurnBudget) -> None:
+def test_turns_sink_more_so_the_brake_flattens(table: SpeedTable, budget: TurnBudget) -> None:
     wind = np.array([0.0, 1.5, 0.0])
     wp = _orbit(28.0, 40, 70.0)
     path = PathDatabase(wp)
@@ -99,12 +100,12 @@ def test_turns_sink_more_so_the_brake_flattens(table: _SpeedTable, budget: TurnB
     b = table.brake_for_path_drop(path, 0.0, drop, wind)
     assert b == pytest.approx(0.6, abs=2e-2)
     assert _drop(table, wp, b, wind, budget) == pytest.approx(drop, rel=1e-2)
-    no_turn = _SpeedTable.__new__(_SpeedTable)
+    no_turn = SpeedTable.__new__(SpeedTable)
     no_turn.__dict__.update(table.__dict__, turn_k=np.zeros_like(table.turn_k))
     assert no_turn.brake_for_path_drop(path, 0.0, drop, wind) > b + 0.01
 
 
-def test_from_along_counts_only_the_rest(table: _SpeedTable) -> None:
+def test_from_along_counts_only_the_rest(table: SpeedTable) -> None:
     wind = np.array([1.0, -1.0, 0.0])
     wp = np.array([[0.0, 0.0, 40.0], [50.0, 0.0, 20.0], [50.0, 60.0, 0.0]])
     path = PathDatabase(wp)

@@ -1,5 +1,5 @@
 """The vertical wind the autopilots plan the rest of the glide with
-(mpc_parafoil.flight.autopilot.expected_updraft): the mean over the time to go of a decaying
+(mpc_parafoil.flight.glide_energy.expected_updraft): the mean over the time to go of a decaying
 first-order gust, checked against a numerical integral of ``w exp(-t / tau)`` with
 ``tau = h / V`` (the low-altitude Dryden length scale ``L_w = h``)."""
 
@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from mpc_parafoil.flight.autopilot import expected_updraft
+from mpc_parafoil.flight.glide_energy import expected_updraft
 
 
 @pytest.mark.parametrize("w, h, v, T", [(1.2, 40.0, 7.0, 10.0), (-0.8, 12.0, 6.0, 2.5),
