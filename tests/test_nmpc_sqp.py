@@ -11,10 +11,11 @@ Why: Gauss-Newton drops the curvature of the dynamics weighted by their multipli
 the residuals is small), and the full-step Gauss-Newton iteration (what RTI repeats) then
 contracts at the spectral radius of ``I - G^{-1} E`` on the free inputs (``G``, ``E`` the
 condensed Gauss-Newton and exact Hessians at the optimum, :func:`gauss_newton_rate`). With
-the brake weight ``r_ds = 0.1`` of the earlier default it is 0.92 on the last of the problems and
-1.11 on the first, where the RTI on the frozen problem cannot converge; with today's
-``r_ds = 1`` (curvature the Gauss-Newton Hessian holds exactly) 0.51-0.59 on all twelve. The exact-Hessian RTI converges on both, and so does the RTI with Gauss-Newton plus
-the dynamics' curvature by one Euler step per interval (``hessian="euler"``).
+the brake weight ``r_ds = 0.1`` of the earlier default it is 0.92 on the last of the problems
+and 1.11 on the first, where the RTI on the frozen problem cannot converge; with today's
+``r_ds = 1`` (curvature the Gauss-Newton Hessian holds exactly) 0.51-0.59 on all twelve. The
+exact-Hessian RTI converges on both, and so does the RTI with Gauss-Newton plus the dynamics'
+curvature by one Euler step per interval (``hessian="euler"``).
 """
 
 from __future__ import annotations

@@ -23,8 +23,8 @@ final track, and keep ``facade_clearance`` outside a window's facade at every no
 Free final time, ``nodes`` intervals of RK4, several initial guesses (straight, S-turns, and the
 orbits that burn the excess length at mid brake, either way; for a ground target each from the
 final on the straight-in track, into the wind and square to the line either way); flyable when
-IPOPT converges on any. Only the planner's margins are left out: no glide margin, no turn-rate margin, brake free
-along the path.
+IPOPT converges on any. Only the planner's margins are left out: no glide margin, no
+turn-rate margin, brake free along the path.
 """
 
 from __future__ import annotations
