@@ -315,3 +315,29 @@ def test_waypoints_are_read_only() -> None:
     path = PathDatabase(WP.copy())
     with pytest.raises(ValueError, match="read-only"):
         path.waypoints[0, 0] = 1.0
+
+
+def test_lengths_ahead_of_a_path_point() -> None:
+    p = PathDatabase(np.array([[0.0, 0.0, 30.0], [10.0, 0.0, 25.0], [10.0, 20.0, 15.0],
+                               [-20.0, 20.0, 0.0]]))  # segments of 10, 20 and 30 m
+    np.testing.assert_allclose(p.lengths_ahead(15.0), [0.0, 15.0, 30.0], atol=1e-12)
+    np.testing.assert_allclose(p.lengths_ahead(-1.0), [10.0, 20.0, 30.0], atol=1e-12)
+    np.testing.assert_allclose(p.lengths_ahead(60.0), [0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(p.lengths_ahead(100.0), [0.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_ground_speeds_are_the_wind_triangle_of_each_track_and_airspeed() -> None:
+    from mpc_parafoil.errors import GuidanceError
+    from mpc_parafoil.guidance.envelope import ground_speeds, wind_triangle
+
+    tracks, speeds, wind = np.linspace(-3.0, 3.0, 13), np.array([3.0, 6.0, 9.0]), [4.0, -2.0]
+    vg, holds = ground_speeds(tracks, np.array(wind), speeds)
+    for i, chi in enumerate(tracks):
+        for k, v in enumerate(speeds):
+            try:
+                expected = wind_triangle(float(chi), wind, float(v))[1]
+            except GuidanceError:
+                assert not holds[i, k]
+                continue
+            assert holds[i, k]
+            assert vg[i, k] == pytest.approx(expected, rel=1e-12)

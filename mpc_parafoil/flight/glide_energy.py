@@ -18,7 +18,7 @@ import numpy.typing as npt
 
 from mpc_parafoil.analysis.performance import performance
 from mpc_parafoil.errors import GuidanceError
-from mpc_parafoil.guidance.envelope import wind_triangle
+from mpc_parafoil.guidance.envelope import ground_speeds, wind_triangle
 from mpc_parafoil.guidance.lookahead import LookaheadCommand
 from mpc_parafoil.guidance.path import PathDatabase
 from mpc_parafoil.guidance.turn_budget import TurnBudget
@@ -127,21 +127,16 @@ class SpeedTable:
         for the whole of it. A segment that turns sinks more, by the turn budget's
         ``1 + k (r / r_full)^2`` at the rate ``r`` its track changes at (half the turn at each
         of its ends, over its flight time)."""
-        lengths = path.segment_lengths()
-        cum = np.concatenate([[0.0], np.cumsum(lengths)])
-        rest = np.clip(cum[1:] - np.maximum(cum[:-1], along), 0.0, None)
+        lengths, rest = path.segment_lengths(), path.lengths_ahead(along)
         keep = rest > 0.0
         if not np.any(keep):
             return float(self.brakes[-1])
         tracks = path.segment_tracks()
         turn = np.abs(np.angle(np.exp(1j * np.diff(tracks))))  # at the inner waypoints, rad
         turn = 0.5 * (np.concatenate([[0.0], turn]) + np.concatenate([turn, [0.0]]))
-        chi = tracks[keep][:, None]
-        w_t = wind[0] * np.cos(chi) + wind[1] * np.sin(chi)
-        w_n = -wind[0] * np.sin(chi) + wind[1] * np.cos(chi)
-        vh, sink = self.speeds[None, self.best:], self.sinks[None, self.best:] - wind[2]
-        vg = np.sqrt(np.maximum(vh**2 - w_n**2, 0.0)) + w_t
-        ok = np.all((np.abs(w_n) < vh) & (vg > 0.0), axis=0) & (sink[0] > 0.0)
+        vg, holds = ground_speeds(tracks[keep], wind, self.speeds[self.best:])
+        sink = self.sinks[None, self.best:] - wind[2]
+        ok = np.all(holds, axis=0) & (sink[0] > 0.0)
         if not np.any(ok):
             return float(self.brakes[-1])
         vg = np.where(vg > 0.0, vg, 1.0)

@@ -96,10 +96,7 @@ def energy_state(path: PathDatabase, along: float, altitude: float, envelope: Gl
         raise GuidanceError(f"along, altitude: expected finite numbers in m, got "
                             f"{short_repr(along)}, {short_repr(altitude)}")
     w = _vec3("wind", wind)
-    lengths = path.segment_lengths()
-    cum = np.concatenate([[0.0], np.cumsum(lengths)])
-    s = float(np.clip(along, 0.0, cum[-1]))
-    rest = np.clip(cum[1:] - np.maximum(cum[:-1], s), 0.0, None)
+    rest = path.lengths_ahead(float(along))
     keep = rest > 0.0
     height = float(altitude) - path.bottom
     if not np.any(keep):

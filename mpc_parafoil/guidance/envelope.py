@@ -23,7 +23,7 @@ from mpc_parafoil.analysis.polar import GlidePolar, TurnPerformance
 from mpc_parafoil.errors import GuidanceError
 from mpc_parafoil.guidance._common import _vec3
 
-__all__ = ["GlideEnvelope", "glide_limits", "wind_triangle"]
+__all__ = ["GlideEnvelope", "glide_limits", "ground_speeds", "wind_triangle"]
 
 Array = npt.NDArray[np.float64]
 
@@ -199,6 +199,34 @@ class GlideEnvelope:
 
 
 # ---------------------------------------------------------------------------- ground glide limits
+def ground_speeds(tracks: Array, wind: Array, horizontal_speed: Array) -> tuple[Array, Array]:
+    """Wind triangle of many tracks and airspeeds at once (vectorised :func:`wind_triangle`).
+
+    Parameters
+    ----------
+    tracks : (M,) array
+        Ground tracks, rad clockwise from north.
+    wind : (2,) or (3,) array
+        Wind north, east (, up), m/s; only the horizontal part is used.
+    horizontal_speed : (K,) array
+        Horizontal airspeeds, m/s.
+
+    Returns
+    -------
+    ground_speed : (M, K) array
+        m/s along each track at each airspeed (meaningless where not ``holds``).
+    holds : (M, K) bool array
+        Where the track can be held with headway: cross-track wind below the airspeed and a
+        positive ground speed.
+    """
+    chi = np.asarray(tracks, dtype=float)[:, None]
+    w_t = wind[0] * np.cos(chi) + wind[1] * np.sin(chi)
+    w_n = -wind[0] * np.sin(chi) + wind[1] * np.cos(chi)
+    vh = np.asarray(horizontal_speed, dtype=float)[None, :]
+    vg = np.sqrt(np.maximum(vh**2 - w_n**2, 0.0)) + w_t
+    return vg, (np.abs(w_n) < vh) & (vg > 0.0)
+
+
 def glide_limits(envelope: GlideEnvelope, tracks: npt.ArrayLike, wind: npt.ArrayLike,
                  margin: float = 0.0) -> Array:
     """Margined ground glide range of many tracks at once (vectorised
@@ -220,15 +248,11 @@ def glide_limits(envelope: GlideEnvelope, tracks: npt.ArrayLike, wind: npt.Array
     (M, 2) array
         ``[lo (1 + margin), hi (1 - margin)]`` per track; NaN where no brake holds the track.
     """
-    chi = np.atleast_1d(np.asarray(tracks, dtype=float))[:, None]
     w = _vec3("wind", wind)
-    w_t = w[0] * np.cos(chi) + w[1] * np.sin(chi)
-    w_n = -w[0] * np.sin(chi) + w[1] * np.cos(chi)
-    vh = envelope.horizontal_speed[None, :]
+    vg, ok = ground_speeds(np.atleast_1d(np.asarray(tracks, dtype=float)), w,
+                           envelope.horizontal_speed)
     sink = envelope.sink_rate[None, :] - w[2]
-    ok = (np.abs(w_n) < vh) & (sink > 0.0)
-    vg = np.sqrt(np.where(ok, vh**2 - w_n**2, 0.0)) + w_t
-    ok &= vg > 0.0
+    ok &= sink > 0.0
     g = np.where(ok, vg / np.where(sink > 0.0, sink, 1.0), np.nan)
     any_ok = ok.any(axis=1)
     lo = np.where(any_ok, np.where(ok, g, np.inf).min(axis=1), np.nan)

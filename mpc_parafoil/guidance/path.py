@@ -159,6 +159,12 @@ class PathDatabase:
         """Horizontal length of each segment, m."""
         return np.hypot(*np.diff(self.waypoints[:, :2], axis=0).T)
 
+    def lengths_ahead(self, along: float) -> Array:
+        """Horizontal length of each segment still ahead of the path point ``along`` m from
+        the start (0 behind it, the part beyond it for the segment it is on), m."""
+        cum = np.concatenate([[0.0], np.cumsum(self.segment_lengths())])
+        return np.clip(cum[1:] - np.maximum(cum[:-1], along), 0.0, None)
+
     def segment_tracks(self) -> Array:
         """Ground track of each segment, rad clockwise from north (0 for a vertical segment)."""
         d = np.diff(self.waypoints[:, :2], axis=0)
